@@ -1,0 +1,47 @@
+# The README's commands. Each installs the Debian packages it needs when they are missing.
+#   make test       Release build in build/, then the test suite (ctest, label "validate" excluded)
+#   make validate   the long physics validations (ctest label "validate")
+#   make bench      the benchmark programs, JSON into out/bench/
+#   make asan       the whole test suite under AddressSanitizer + UBSan, in build-asan/
+#   make install    PREFIX=/usr/local
+
+JOBS   ?= $(shell nproc)
+PREFIX ?= /usr/local
+BUILD  ?= build
+
+.PHONY: all deps configure build test validate bench asan install clean silo
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+configure: deps
+	@cmake --preset release -B $(BUILD) > /dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE validate
+
+validate: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -L validate
+
+bench: build
+	@mkdir -p out/bench
+	@$(BUILD)/benchmarks/bench_tree --json out/bench/bench_tree.json
+
+asan: deps
+	@cmake --preset asan > /dev/null
+	@cmake --build build-asan -j $(JOBS)
+	@cd build-asan && ctest --output-on-failure -j $(JOBS) -LE validate
+
+install: build
+	@cmake --install $(BUILD) --prefix $(PREFIX)
+
+silo:
+	@echo "make silo: the continuum silo is not built yet (see issues)" >&2; exit 1
+
+clean:
+	rm -rf $(BUILD) build-asan

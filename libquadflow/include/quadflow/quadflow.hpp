@@ -1,0 +1,12 @@
+// quadflow: adaptive quadtree flow library. One include for all of it.
+#pragma once
+
+#include "quadflow/version.hpp"
+
+#include "quadflow/bc/boundary.hpp"
+#include "quadflow/field/intergrid.hpp"
+#include "quadflow/io/state.hpp"
+#include "quadflow/tree/iterate.hpp"
+#include "quadflow/tree/key.hpp"
+#include "quadflow/tree/topology.hpp"
+#include "quadflow/tree/tree.hpp"

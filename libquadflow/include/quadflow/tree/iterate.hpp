@@ -1,0 +1,87 @@
+// Loops over a tree's cells, in a form the solvers run on several threads.
+//
+// Work is split by block: each thread owns whole blocks, so a kernel writing the cells of
+// its block never races. Reductions are deterministic: each block's partial result is
+// computed alone (in a fixed order inside the block) into its own slot, and the slots are
+// then combined by one thread in Z order, so a norm or a sum has the same bits for any
+// number of threads (restarts and regression tests rely on it).
+#pragma once
+
+#include "quadflow/tree/tree.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace qf {
+
+/// f(block) for every leaf block, in parallel.
+template <class F>
+void for_each_leaf(const Tree& tree, F&& f) {
+  const auto leaves = tree.leaves();
+  const auto n = static_cast<std::int64_t>(leaves.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) f(leaves[k]);
+}
+
+/// f(block) for every block of tree level k, in parallel.
+template <class F>
+void for_each_level(const Tree& tree, int k, F&& f) {
+  const auto& t = tree.topology();
+  const std::int32_t b0 = t.level_begin(k), b1 = t.level_begin(k + 1);
+#pragma omp parallel for schedule(static)
+  for (std::int32_t b = b0; b < b1; ++b) f(b);
+}
+
+/// f(block, i, j) for every leaf cell, in parallel.
+template <class F>
+void for_each_leaf_cell(const Tree& tree, F&& f) {
+  const int B = tree.block_size();
+  for_each_leaf(tree, [&](std::int32_t b) {
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) f(b, i, j);
+  });
+}
+
+/// Sum over leaf blocks of f(block) (a double), the same bits for any thread count.
+/// `scratch` holds one slot per leaf (kept by the caller so that loops do not allocate).
+template <class F>
+double sum_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
+  const auto leaves = tree.leaves();
+  const auto n = static_cast<std::int64_t>(leaves.size());
+  scratch.resize(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) scratch[k] = f(leaves[k]);
+  double s = 0.0;
+  for (std::int64_t k = 0; k < n; ++k) s += scratch[k];
+  return s;
+}
+
+/// Maximum over leaf blocks of f(block); NaN propagates (a NaN anywhere gives NaN).
+template <class F>
+double max_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
+  const auto leaves = tree.leaves();
+  const auto n = static_cast<std::int64_t>(leaves.size());
+  scratch.resize(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) scratch[k] = f(leaves[k]);
+  double m = -INFINITY;
+  for (std::int64_t k = 0; k < n; ++k) m = (std::isnan(scratch[k]) || scratch[k] > m) ? scratch[k] : m;
+  return m;
+}
+
+/// Integral of a cell field over the leaves (sum of value x cell area).
+inline double integral(const Tree& tree, Scalar f, std::vector<double>& scratch) {
+  const int B = tree.block_size();
+  const auto P = tree.stride();
+  return sum_over_leaves(tree, scratch, [&](std::int32_t b) {
+    const double* a = tree.cells(f, b);
+    double s = 0.0;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) s += a[i + j * P];
+    return s * tree.h(b) * tree.h(b);
+  });
+}
+
+} // namespace qf

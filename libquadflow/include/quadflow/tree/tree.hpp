@@ -1,0 +1,263 @@
+// Tree: the 2D adaptive quadtree of quadflow, as a tree of small dense blocks.
+//
+// The domain is nx x ny square root boxes of side `box`. Each node of the topology
+// (tree/topology.hpp) is a block of B x B cells (B a power of two, 8 by default) with a ring
+// of G = 2 ghost cells, so a cell of a block at tree level k has cell level
+// l = k + log2(B) and size box / 2^l. The cell levels below log2(B) are not stored: the
+// coarsest stored grid is the root blocks' (nx B x ny B cells), which is where the multigrid
+// solves exactly.
+//
+// Why blocks: a cell-by-cell tree pays a neighbour gather per stencil access, which does not
+// vectorise (Basilisk's tree costs about 3x per cell what its regular grid costs). Inside a
+// block a stencil is a regular-grid loop with unit and row strides (a[i +- 1],
+// a[i +- stride]), and the tree's work at resolution jumps is paid once per block face by the
+// ghost fill. The price is coarser adaptivity (a block refines as a whole) and the ghost ring
+// in memory; benchmarks/bench_tree measures B = 4, 8, 16, 32.
+//
+// Fields are structure of arrays: each cell field one contiguous array of padded blocks
+// (all levels), each face field one array of per-block x- and y-faces. Every field carries
+// its inter-grid operators (field/intergrid.hpp) and its boundary conditions
+// (bc/boundary.hpp); `fill_ghosts` gives every leaf block's ring the values of its
+// same-level neighbours, whatever they are: leaves, refined blocks (holding restricted
+// values), prolongation from the parent where the neighbour is coarser, or boundary
+// conditions beyond the sides. Kernels then read two cells deep in every direction,
+// diagonals included, as on a uniform grid.
+//
+// Ghost filling, per block, in this order: the 8 neighbour regions from same-level
+// neighbours (copies) or, where the neighbour is missing, by the field's prolongation from
+// the parent block (whose own ring was filled first: the fill runs from coarse to fine);
+// then the x sides' boundary ghosts for the rows inside the domain; then the y sides'
+// ghosts for every column, so corner ghosts beyond two sides mirror x ghosts.
+#pragma once
+
+#include "quadflow/bc/boundary.hpp"
+#include "quadflow/field/intergrid.hpp"
+#include "quadflow/tree/topology.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <new>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace qf {
+
+/// The rectangle of nx x ny square root boxes.
+struct Domain {
+  double x0 = 0.0, y0 = 0.0; ///< lower-left corner
+  double box = 1.0;          ///< side of a root box
+  int nx = 1, ny = 1;        ///< root boxes per direction
+  bool periodic_x = false, periodic_y = false;
+
+  double width() const { return box * nx; }
+  double height() const { return box * ny; }
+};
+
+struct TreeOptions {
+  int block_size = 8; ///< cells per block side: a power of two, 4 to 64
+  int max_level = 12; ///< finest cell level allowed (cell size box / 2^max_level)
+};
+
+/// Handles to fields: small values naming a field of one tree.
+struct Scalar {
+  int id = -1;
+  friend bool operator==(Scalar, Scalar) = default;
+};
+struct Vector {
+  Scalar x, y;
+};
+struct FaceVector {
+  int id = -1;
+};
+
+/// 64-byte aligned storage: padded blocks start on cache lines.
+template <class T>
+struct AlignedAllocator {
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <class U>
+  AlignedAllocator(const AlignedAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{64}); }
+  friend bool operator==(const AlignedAllocator&, const AlignedAllocator&) { return true; }
+};
+using Array = std::vector<double, AlignedAllocator<double>>;
+
+/// What an adaptation did.
+struct AdaptStats {
+  std::int64_t refined = 0;   ///< blocks created
+  std::int64_t coarsened = 0; ///< blocks removed
+  std::int64_t leaves = 0;    ///< leaf blocks after
+};
+
+/// What the user's policy says of a cell (or a block).
+enum class Decision : char { keep = 0, refine = 1, coarsen = 2 };
+
+class Tree {
+public:
+  static constexpr int G = 2; ///< ghost layers
+  using Topo = Topology<2>;
+
+  Tree(const Domain& domain, TreeOptions options = {});
+
+  // ---- geometry ----------------------------------------------------------------------
+  const Domain& domain() const { return domain_; }
+  const Topo& topology() const { return topo_; }
+  int block_size() const { return B_; }
+  /// distance between rows of a padded block
+  std::ptrdiff_t stride() const { return P_; }
+  /// doubles per padded block
+  std::size_t block_doubles() const { return S_; }
+  int log2_block() const { return log2B_; }
+  int max_level() const { return options_.max_level; }
+  std::int32_t blocks() const { return topo_.size(); }
+  std::span<const std::int32_t> leaves() const { return topo_.leaves(); }
+  std::int64_t leaf_cells() const { return std::int64_t(topo_.leaves().size()) * B_ * B_; }
+  /// cell level of the cells of block b
+  int level(std::int32_t b) const { return topo_.key(b).level + log2B_; }
+  /// cell size of block b
+  double h(std::int32_t b) const { return h_[topo_.key(b).level]; }
+  /// centre of cell (i, j) of block b (i, j may be ghosts)
+  double x(std::int32_t b, int i) const { return domain_.x0 + (topo_.key(b).x[0] * B_ + i + 0.5) * h(b); }
+  double y(std::int32_t b, int j) const { return domain_.y0 + (topo_.key(b).x[1] * B_ + j + 0.5) * h(b); }
+  /// block level whose cells have cell level l
+  int block_level(int cell_level) const { return cell_level - log2B_; }
+
+  // ---- fields ------------------------------------------------------------------------
+  Scalar add_scalar(const std::string& name, InterGrid ops = {});
+  Vector add_vector(const std::string& name, InterGrid ops = {});
+  FaceVector add_face_vector(const std::string& name);
+  int scalar_count() const { return static_cast<int>(cells_.size()); }
+  int face_count() const { return static_cast<int>(faces_.size()); }
+  const std::string& name(Scalar f) const { return cells_[f.id].name; }
+  const std::string& name(FaceVector f) const { return faces_[f.id].name; }
+  /// the field of that name, or id -1
+  Scalar find_scalar(const std::string& name) const;
+  FaceVector find_face_vector(const std::string& name) const;
+  const InterGrid& intergrid(Scalar f) const { return cells_[f.id].ops; }
+  void set_intergrid(Scalar f, InterGrid ops) { cells_[f.id].ops = std::move(ops); }
+
+  /// pointer to cell (0, 0) of block b; cell (i, j) is at [i + j * stride()], for
+  /// -G <= i, j < B + G
+  double* cells(Scalar f, std::int32_t b) { return cells_[f.id].data.data() + b * S_ + G * P_ + G; }
+  const double* cells(Scalar f, std::int32_t b) const {
+    return cells_[f.id].data.data() + b * S_ + G * P_ + G;
+  }
+  double& at(Scalar f, std::int32_t b, int i, int j) { return cells(f, b)[i + j * P_]; }
+  double at(Scalar f, std::int32_t b, int i, int j) const { return cells(f, b)[i + j * P_]; }
+  /// the whole padded array of a cell field (all blocks, ghosts included)
+  Array& data(Scalar f) { return cells_[f.id].data; }
+  const Array& data(Scalar f) const { return cells_[f.id].data; }
+
+  /// x-faces of block b: face i (0..B, west side of cell i) of row j at [i + j * (B + 1)]
+  double* face_x(FaceVector f, std::int32_t b) { return faces_[f.id].data.data() + b * F_; }
+  const double* face_x(FaceVector f, std::int32_t b) const { return faces_[f.id].data.data() + b * F_; }
+  /// y-faces of block b: face j (0..B, south side of cell row j) of column i at [i + j * B]
+  double* face_y(FaceVector f, std::int32_t b) { return face_x(f, b) + B_ * (B_ + 1); }
+  const double* face_y(FaceVector f, std::int32_t b) const { return face_x(f, b) + B_ * (B_ + 1); }
+  Array& data(FaceVector f) { return faces_[f.id].data; }
+  const Array& data(FaceVector f) const { return faces_[f.id].data; }
+  /// doubles per block of a face field
+  std::size_t face_block_doubles() const { return F_; }
+
+  /// The faces of leaf b that b owns: x-faces [xbegin, xend), y-faces [ybegin, yend).
+  /// Every face of the leaf tiling is owned by exactly one leaf: the finer side at a
+  /// resolution jump, the upper side between equals, the inside at the domain's sides.
+  struct OwnedFaces {
+    int xbegin, xend, ybegin, yend;
+  };
+  OwnedFaces owned_faces(std::int32_t b) const { return owned_[b]; }
+
+  // ---- boundary conditions -----------------------------------------------------------
+  void set_bc(Scalar f, Side s, BC bc) { cells_[f.id].bc[static_cast<int>(s)].set(std::move(bc)); }
+  void set_bc(Scalar f, Side s, double begin, double end, BC bc) {
+    cells_[f.id].bc[static_cast<int>(s)].set(begin, end, std::move(bc));
+  }
+  const SideBC& bc(Scalar f, Side s) const { return cells_[f.id].bc[static_cast<int>(s)]; }
+
+  // ---- inter-grid --------------------------------------------------------------------
+  /// Restrict every refined block from its children, finest first.
+  void restrict_all(Scalar f);
+  /// Give every leaf block's ghost ring its values (restricting and prolonging only what
+  /// those values depend on).
+  void fill_ghosts(Scalar f);
+  void fill_ghosts(std::span<const Scalar> fs) {
+    for (auto f : fs) fill_ghosts(f);
+  }
+  /// Fill the ghost rings of every block of tree level k, assuming the blocks of level k
+  /// and the rings of level k - 1 hold their values (the multigrid's per-level fill).
+  void fill_ghosts_level(Scalar f, int k);
+  /// Fill the ghost ring of block b (its neighbours' values and its parent's ring ready).
+  void fill_block_ghosts(Scalar f, std::int32_t b);
+  /// Make every leaf's copy of a shared face equal to the owner's (a coarse face takes the
+  /// mean of the fine faces on it), and restrict faces to refined blocks.
+  void sync_faces(FaceVector f);
+
+  // ---- adaptation --------------------------------------------------------------------
+  /// Refine the leaf blocks flagged `refine`, balance, and coarsen the families whose
+  /// leaves are all flagged `coarsen` (one level per call). Every field follows: new blocks
+  /// by prolongation, removed families by restriction into their parent.
+  AdaptStats adapt(std::span<const Decision> per_block);
+  /// The same with the policy per cell: a leaf block refines if one of its cells asks,
+  /// and may coarsen if all its cells ask. decide(block, i, j) -> Decision.
+  template <class F>
+  AdaptStats adapt_cells(F&& decide);
+
+  /// Replace the block set (whole families, complete levels), fields following as in adapt.
+  void rebuild(std::vector<Key<2>> keys);
+
+private:
+  struct CellField {
+    std::string name;
+    InterGrid ops;
+    SideBC bc[4];
+    Array data;
+  };
+  struct FaceField {
+    std::string name;
+    Array data;
+  };
+
+  void derive_caches();
+  void prolong_block(Scalar f, std::int32_t b);
+  void prolong_block_faces(FaceVector f, std::int32_t b);
+  void restrict_block(Scalar f, std::int32_t b);
+  void boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const;
+  void prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0, int y1);
+
+  Domain domain_;
+  TreeOptions options_;
+  int B_ = 8, log2B_ = 3;
+  std::ptrdiff_t P_ = 12;
+  std::size_t S_ = 144, F_ = 144;
+  Topo topo_;
+  std::vector<double> h_;            // cell size per tree level
+  std::vector<CellField> cells_;
+  std::vector<FaceField> faces_;
+  std::vector<OwnedFaces> owned_;    // per block (meaningful for leaves)
+  std::vector<std::int32_t> fill_order_;     // blocks whose rings fill_ghosts fills, coarse first
+  std::vector<std::int32_t> restrict_order_; // refined blocks whose values those rings read, fine first
+};
+
+template <class F>
+AdaptStats Tree::adapt_cells(F&& decide) {
+  std::vector<Decision> per_block(static_cast<std::size_t>(blocks()), Decision::keep);
+  for (const auto b : leaves()) {
+    bool refine = false, coarsen = true;
+    for (int j = 0; j < B_ && !refine; ++j)
+      for (int i = 0; i < B_; ++i) {
+        const Decision d = decide(b, i, j);
+        if (d == Decision::refine) {
+          refine = true;
+          break;
+        }
+        coarsen = coarsen && d == Decision::coarsen;
+      }
+    per_block[b] = refine ? Decision::refine : coarsen ? Decision::coarsen : Decision::keep;
+  }
+  return adapt(per_block);
+}
+
+} // namespace qf

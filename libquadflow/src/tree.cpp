@@ -1,0 +1,412 @@
+// Tree: block layout, ghost filling, face synchronisation and adaptation with data
+// transfer. The equations and choices are in tree/tree.hpp.
+#include "quadflow/tree/tree.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+namespace qf {
+
+namespace {
+constexpr int dir(int dx, int dy) { return Topology<2>::direction({dx, dy}); }
+const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0, 1);
+} // namespace
+
+Tree::Tree(const Domain& domain, TreeOptions options) : domain_(domain), options_(options) {
+  B_ = options.block_size;
+  if (B_ < 4 || B_ > 64 || (B_ & (B_ - 1)) != 0)
+    throw std::invalid_argument("Tree: block_size " + std::to_string(B_) +
+                                " is not a power of two in [4, 64]");
+  if (domain.nx < 1 || domain.ny < 1)
+    throw std::invalid_argument("Tree: root box counts must be >= 1");
+  if (!(domain.box > 0.0)) throw std::invalid_argument("Tree: box size must be > 0");
+  log2B_ = 0;
+  while ((1 << log2B_) < B_) ++log2B_;
+  if (options.max_level < log2B_ || options.max_level - log2B_ > 24)
+    throw std::invalid_argument("Tree: max_level " + std::to_string(options.max_level) +
+                                " must be in [log2(block_size) = " + std::to_string(log2B_) +
+                                ", " + std::to_string(log2B_ + 24) + "]");
+  P_ = B_ + 2 * G;
+  S_ = static_cast<std::size_t>(P_ * P_);
+  F_ = static_cast<std::size_t>(2 * B_ * (B_ + 1));
+  const int top = options.max_level - log2B_;
+  topo_ = Topo({domain.nx, domain.ny}, {domain.periodic_x, domain.periodic_y}, top);
+  h_.resize(static_cast<std::size_t>(top) + 1);
+  for (int k = 0; k <= top; ++k) h_[k] = domain.box / static_cast<double>(std::int64_t(1) << (k + log2B_));
+  derive_caches();
+}
+
+// ---- fields ------------------------------------------------------------------------------
+
+Scalar Tree::add_scalar(const std::string& name, InterGrid ops) {
+  if (find_scalar(name).id >= 0 || find_face_vector(name).id >= 0)
+    throw std::invalid_argument("Tree: a field named '" + name + "' exists already");
+  CellField f;
+  f.name = name;
+  f.ops = std::move(ops);
+  f.data.assign(S_ * static_cast<std::size_t>(blocks()), 0.0);
+  cells_.push_back(std::move(f));
+  return Scalar{scalar_count() - 1};
+}
+
+Vector Tree::add_vector(const std::string& name, InterGrid ops) {
+  Vector v;
+  v.x = add_scalar(name + ".x", ops);
+  v.y = add_scalar(name + ".y", ops);
+  return v;
+}
+
+FaceVector Tree::add_face_vector(const std::string& name) {
+  if (find_scalar(name).id >= 0 || find_face_vector(name).id >= 0)
+    throw std::invalid_argument("Tree: a field named '" + name + "' exists already");
+  faces_.push_back({name, Array(F_ * static_cast<std::size_t>(blocks()), 0.0)});
+  return FaceVector{face_count() - 1};
+}
+
+Scalar Tree::find_scalar(const std::string& name) const {
+  for (int i = 0; i < scalar_count(); ++i)
+    if (cells_[i].name == name) return Scalar{i};
+  return Scalar{-1};
+}
+
+FaceVector Tree::find_face_vector(const std::string& name) const {
+  for (int i = 0; i < face_count(); ++i)
+    if (faces_[i].name == name) return FaceVector{i};
+  return FaceVector{-1};
+}
+
+// ---- caches ------------------------------------------------------------------------------
+
+void Tree::derive_caches() {
+  const auto n = static_cast<std::size_t>(blocks());
+  owned_.assign(n, OwnedFaces{0, B_, 0, B_});
+  for (const auto b : leaves()) {
+    auto own = [&](int lo, int hi) {
+      const auto l = topo_.neighbour(b, lo), u = topo_.neighbour(b, hi);
+      const int begin = (l >= 0 && !topo_.is_leaf(l)) ? 1 : 0;
+      const int end = (u == Topo::missing || u == Topo::outside) ? B_ + 1 : B_;
+      return std::pair{begin, end};
+    };
+    const auto [xb, xe] = own(west, east);
+    const auto [yb, ye] = own(south, north);
+    owned_[b] = {xb, xe, yb, ye};
+  }
+
+  // Which rings fill_ghosts fills: the leaves', and the parents' of every block whose ring
+  // is prolonged somewhere (a missing neighbour), transitively.
+  std::vector<char> fill(n, 0), restrict(n, 0);
+  for (const auto b : leaves()) fill[b] = 1;
+  for (std::int32_t b = blocks() - 1; b >= 0; --b) {
+    if (!fill[b]) continue;
+    for (int d = 0; d < Topo::neighbourhood; ++d)
+      if (d != Topo::self && topo_.neighbour(b, d) == Topo::missing) fill[topo_.parent(b)] = 1;
+  }
+  // Which refined blocks they read: refined neighbours, refined blocks of the fill set
+  // (whose interior the prolongation reads), and all their refined descendants.
+  for (std::int32_t b = 0; b < blocks(); ++b) {
+    if (!fill[b]) continue;
+    if (!topo_.is_leaf(b)) restrict[b] = 1;
+    for (int d = 0; d < Topo::neighbourhood; ++d) {
+      const auto nb = topo_.neighbour(b, d);
+      if (nb >= 0 && !topo_.is_leaf(nb)) restrict[nb] = 1;
+    }
+  }
+  for (std::int32_t b = 0; b < blocks(); ++b) {
+    if (!restrict[b]) continue;
+    const auto c = topo_.first_child(b);
+    for (int k = 0; k < Topo::children; ++k)
+      if (!topo_.is_leaf(c + k)) restrict[c + k] = 1;
+  }
+  fill_order_.clear();
+  restrict_order_.clear();
+  for (std::int32_t b = 0; b < blocks(); ++b)
+    if (fill[b]) fill_order_.push_back(b);
+  for (std::int32_t b = blocks() - 1; b >= 0; --b)
+    if (restrict[b]) restrict_order_.push_back(b);
+}
+
+// ---- restriction and prolongation --------------------------------------------------------
+
+void Tree::restrict_block(Scalar f, std::int32_t b) {
+  const auto& ops = cells_[f.id].ops;
+  double* parent = cells(f, b);
+  const int half = B_ / 2;
+  const auto first = topo_.first_child(b);
+  for (int c = 0; c < Topo::children; ++c) {
+    const double* child = cells(f, first + c);
+    double* dst = parent + (c & 1) * half + (c >> 1) * half * P_;
+    if (ops.restriction == restrict_average) { // the default, inlined so it vectorises
+      for (int j = 0; j < half; ++j)
+        for (int i = 0; i < half; ++i) {
+          const double* s = child + 2 * i + 2 * j * P_;
+          dst[i + j * P_] = 0.25 * ((s[0] + s[1]) + (s[P_] + s[P_ + 1]));
+        }
+    } else {
+      for (int j = 0; j < half; ++j)
+        for (int i = 0; i < half; ++i) dst[i + j * P_] = ops.restriction(child + 2 * i + 2 * j * P_, P_);
+    }
+  }
+}
+
+void Tree::restrict_all(Scalar f) {
+  for (std::int32_t b = blocks() - 1; b >= 0; --b)
+    if (!topo_.is_leaf(b)) restrict_block(f, b);
+}
+
+// Cells [x0, x1) x [y0, y1) of block b (local indices, ghosts allowed) from its parent.
+void Tree::prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0, int y1) {
+  const auto& k = topo_.key(b);
+  const std::int32_t p = topo_.parent(b);
+  const double* coarse = cf.data.data() + p * S_ + G * P_ + G;
+  double* fine = cf.data.data() + b * S_ + G * P_ + G;
+  const int ox = (k.x[0] & 1) * B_, oy = (k.x[1] & 1) * B_;
+  const auto prolong = cf.ops.prolongation;
+  for (int j = y0; j < y1; ++j) {
+    const int gy = j + oy;
+    const int cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
+    for (int i = x0; i < x1; ++i) {
+      const int gx = i + ox;
+      const int ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
+      fine[i + j * P_] = prolong(coarse + ci + cj * P_, P_, sx, sy);
+    }
+  }
+}
+
+void Tree::prolong_block(Scalar f, std::int32_t b) { prolong_ghosts(cells_[f.id], b, 0, B_, 0, B_); }
+
+// ---- ghost filling -----------------------------------------------------------------------
+
+void Tree::fill_block_ghosts(Scalar f, std::int32_t b) {
+  auto& cf = cells_[f.id];
+  double* a = cells(f, b);
+  // the index range of each neighbourhood offset, in b and (shifted by -o B) in the neighbour
+  const int lo[3] = {-G, 0, B_}, hi[3] = {0, B_, B_ + G};
+  for (int d = 0; d < Topo::neighbourhood; ++d) {
+    if (d == Topo::self) continue;
+    const auto o = Topo::offset(d);
+    const auto nb = topo_.neighbour(b, d);
+    const int x0 = lo[o[0] + 1], x1 = hi[o[0] + 1], y0 = lo[o[1] + 1], y1 = hi[o[1] + 1];
+    if (nb >= 0) {
+      const double* src = cells(f, nb) - o[0] * B_ - o[1] * B_ * P_;
+      for (int j = y0; j < y1; ++j) {
+        double* drow = a + j * P_;
+        const double* srow = src + j * P_;
+        for (int i = x0; i < x1; ++i) drow[i] = srow[i];
+      }
+    } else if (nb == Topo::missing) {
+      prolong_ghosts(cf, b, x0, x1, y0, y1);
+    }
+  }
+  boundary_ghosts(cf, a, b);
+}
+
+void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const {
+  const bool w = topo_.neighbour(b, west) == Topo::outside, e = topo_.neighbour(b, east) == Topo::outside;
+  const bool s = topo_.neighbour(b, south) == Topo::outside, n = topo_.neighbour(b, north) == Topo::outside;
+  if (!(w || e || s || n)) return;
+  const double hb = h(b);
+  const double xl = domain_.x0, xr = domain_.x0 + domain_.width();
+  const double yb = domain_.y0, yt = domain_.y0 + domain_.height();
+  if (w || e) {
+    const int j0 = s ? 0 : -G, j1 = n ? B_ : B_ + G;
+    for (int j = j0; j < j1; ++j) {
+      const double yc = y(b, j), t0 = yc - 0.5 * hb, t1 = yc + 0.5 * hb;
+      double* row = a + j * P_;
+      for (int k = 1; k <= G; ++k) {
+        const double delta = (k - 0.5) * hb;
+        if (w)
+          row[-k] = cf.bc[0].ghost(t0, t1, row[k - 1], delta, [&](double t) { return std::pair{xl, t}; });
+        if (e)
+          row[B_ - 1 + k] =
+              cf.bc[1].ghost(t0, t1, row[B_ - k], delta, [&](double t) { return std::pair{xr, t}; });
+      }
+    }
+  }
+  if (s || n) {
+    for (int i = -G; i < B_ + G; ++i) {
+      const double xc = x(b, i), t0 = xc - 0.5 * hb, t1 = xc + 0.5 * hb;
+      for (int k = 1; k <= G; ++k) {
+        const double delta = (k - 0.5) * hb;
+        if (s)
+          a[i - k * P_] = cf.bc[2].ghost(t0, t1, a[i + (k - 1) * P_], delta,
+                                         [&](double t) { return std::pair{t, yb}; });
+        if (n)
+          a[i + (B_ - 1 + k) * P_] = cf.bc[3].ghost(t0, t1, a[i + (B_ - k) * P_], delta,
+                                                    [&](double t) { return std::pair{t, yt}; });
+      }
+    }
+  }
+}
+
+void Tree::fill_ghosts(Scalar f) {
+  for (const auto b : restrict_order_) restrict_block(f, b);
+  for (const auto b : fill_order_) fill_block_ghosts(f, b);
+}
+
+void Tree::fill_ghosts_level(Scalar f, int k) {
+  for (std::int32_t b = topo_.level_begin(k); b < topo_.level_begin(k + 1); ++b) fill_block_ghosts(f, b);
+}
+
+// ---- faces -------------------------------------------------------------------------------
+
+void Tree::sync_faces(FaceVector f) {
+  const int B = B_, half = B_ / 2;
+  // 1. leaves: the non-owned copies of shared faces
+  for (const auto b : leaves()) {
+    double* fx = face_x(f, b);
+    double* fy = face_y(f, b);
+    const auto E = topo_.neighbour(b, east), W = topo_.neighbour(b, west);
+    const auto N = topo_.neighbour(b, north), S = topo_.neighbour(b, south);
+    if (E >= 0 && topo_.is_leaf(E)) {
+      const double* ex = face_x(f, E);
+      for (int j = 0; j < B; ++j) fx[B + j * (B + 1)] = ex[j * (B + 1)];
+    }
+    if (N >= 0 && topo_.is_leaf(N)) {
+      const double* ny = face_y(f, N);
+      for (int i = 0; i < B; ++i) fy[i + B * B] = ny[i];
+    }
+    // a refined neighbour: the mean of its children's faces on the shared side
+    auto from_children_x = [&](std::int32_t nb, int child_x, int src_i, int dst_i) {
+      const auto c0 = topo_.first_child(nb);
+      for (int j = 0; j < B; ++j) {
+        const int cy = j / half, r = 2 * j - cy * B;
+        const double* cx = face_x(f, c0 + child_x + 2 * cy);
+        fx[dst_i + j * (B + 1)] = 0.5 * (cx[src_i + r * (B + 1)] + cx[src_i + (r + 1) * (B + 1)]);
+      }
+    };
+    auto from_children_y = [&](std::int32_t nb, int child_y, int src_j, int dst_j) {
+      const auto c0 = topo_.first_child(nb);
+      for (int i = 0; i < B; ++i) {
+        const int cx = i / half, r = 2 * i - cx * B;
+        const double* cy = face_y(f, c0 + cx + 2 * child_y);
+        fy[i + dst_j * B] = 0.5 * (cy[r + src_j * B] + cy[r + 1 + src_j * B]);
+      }
+    };
+    if (E >= 0 && !topo_.is_leaf(E)) from_children_x(E, 0, 0, B);
+    if (W >= 0 && !topo_.is_leaf(W)) from_children_x(W, 1, B, 0);
+    if (N >= 0 && !topo_.is_leaf(N)) from_children_y(N, 0, 0, B);
+    if (S >= 0 && !topo_.is_leaf(S)) from_children_y(S, 1, B, 0);
+  }
+  // 2. refined blocks, finest first: each coarse face the mean of the two fine faces on it
+  for (std::int32_t b = blocks() - 1; b >= 0; --b) {
+    if (topo_.is_leaf(b)) continue;
+    const auto c0 = topo_.first_child(b);
+    double* fx = face_x(f, b);
+    double* fy = face_y(f, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) {
+        const int gx = 2 * i, cx = std::min(gx / B, 1), lx = gx - cx * B;
+        const int gy = 2 * j, cy = gy / B, ly = gy - cy * B;
+        const double* c = face_x(f, c0 + cx + 2 * cy);
+        fx[i + j * (B + 1)] = 0.5 * (c[lx + ly * (B + 1)] + c[lx + (ly + 1) * (B + 1)]);
+      }
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int gy = 2 * j, cy = std::min(gy / B, 1), ly = gy - cy * B;
+        const int gx = 2 * i, cx = gx / B, lx = gx - cx * B;
+        const double* c = face_y(f, c0 + cx + 2 * cy);
+        fy[i + j * B] = 0.5 * (c[lx + ly * B] + c[lx + 1 + ly * B]);
+      }
+  }
+}
+
+void Tree::prolong_block_faces(FaceVector f, std::int32_t b) {
+  const int B = B_;
+  const auto& k = topo_.key(b);
+  const double* px = face_x(f, topo_.parent(b));
+  const double* py = face_y(f, topo_.parent(b));
+  double* fx = face_x(f, b);
+  double* fy = face_y(f, b);
+  const int ox = (k.x[0] & 1) * B, oy = (k.x[1] & 1) * B;
+  // a fine face on a coarse face takes its value; one between two coarse faces their mean
+  for (int j = 0; j < B; ++j) {
+    const int cj = (j + oy) >> 1;
+    for (int i = 0; i <= B; ++i) {
+      const int gx = i + ox;
+      fx[i + j * (B + 1)] = (gx & 1) ? 0.5 * (px[(gx >> 1) + cj * (B + 1)] + px[(gx >> 1) + 1 + cj * (B + 1)])
+                                     : px[(gx >> 1) + cj * (B + 1)];
+    }
+  }
+  for (int j = 0; j <= B; ++j) {
+    const int gy = j + oy;
+    for (int i = 0; i < B; ++i) {
+      const int ci = (i + ox) >> 1;
+      fy[i + j * B] = (gy & 1) ? 0.5 * (py[ci + (gy >> 1) * B] + py[ci + ((gy >> 1) + 1) * B])
+                               : py[ci + (gy >> 1) * B];
+    }
+  }
+}
+
+// ---- adaptation --------------------------------------------------------------------------
+
+AdaptStats Tree::adapt(std::span<const Decision> per_block) {
+  if (per_block.size() != static_cast<std::size_t>(blocks()))
+    throw std::invalid_argument("Tree::adapt: one decision per block expected");
+  std::vector<char> refine(per_block.size()), coarsen(per_block.size());
+  for (std::size_t b = 0; b < per_block.size(); ++b) {
+    refine[b] = per_block[b] == Decision::refine;
+    coarsen[b] = per_block[b] == Decision::coarsen;
+  }
+  auto keys = topo_.adapted(refine, coarsen);
+  AdaptStats st;
+  const auto old_keys = topo_.keys();
+  if (keys.size() == old_keys.size() && std::equal(keys.begin(), keys.end(), old_keys.begin())) {
+    st.leaves = static_cast<std::int64_t>(leaves().size());
+    return st;
+  }
+  // blocks kept, created and removed (both key lists are in storage order)
+  std::int64_t common = 0;
+  for (std::size_t a = 0, c = 0; a < keys.size() && c < old_keys.size();) {
+    if (keys[a] == old_keys[c]) ++common, ++a, ++c;
+    else if (storage_less<2>(keys[a], old_keys[c])) ++a;
+    else ++c;
+  }
+  st.refined = static_cast<std::int64_t>(keys.size()) - common;
+  st.coarsened = static_cast<std::int64_t>(old_keys.size()) - common;
+  rebuild(std::move(keys));
+  st.leaves = static_cast<std::int64_t>(leaves().size());
+  return st;
+}
+
+void Tree::rebuild(std::vector<Key<2>> keys) {
+  // parents of removed families must hold their children's restriction
+  for (int f = 0; f < scalar_count(); ++f) restrict_all(Scalar{f});
+  for (int f = 0; f < face_count(); ++f) sync_faces(FaceVector{f});
+
+  const Topo old = topo_;
+  topo_.build(std::move(keys));
+  const auto n = static_cast<std::size_t>(blocks());
+  std::vector<std::int32_t> from(n);
+  for (std::size_t b = 0; b < n; ++b) from[b] = old.find(topo_.key(static_cast<std::int32_t>(b)));
+  derive_caches();
+
+  for (auto& cf : cells_) {
+    Array data(S_ * n);
+    for (std::size_t b = 0; b < n; ++b)
+      if (from[b] >= 0) std::memcpy(data.data() + b * S_, cf.data.data() + from[b] * S_, S_ * sizeof(double));
+    cf.data = std::move(data);
+  }
+  for (auto& ff : faces_) {
+    Array data(F_ * n);
+    for (std::size_t b = 0; b < n; ++b)
+      if (from[b] >= 0) std::memcpy(data.data() + b * F_, ff.data.data() + from[b] * F_, F_ * sizeof(double));
+    ff.data = std::move(data);
+  }
+
+  // New blocks, coarse to fine: each level's rings are filled before the next level is
+  // prolonged from them.
+  int deepest_new = 0;
+  for (std::size_t b = 0; b < n; ++b)
+    if (from[b] < 0) deepest_new = std::max(deepest_new, topo_.key(static_cast<std::int32_t>(b)).level);
+  for (int k = 1; k <= deepest_new; ++k) {
+    for (int f = 0; f < scalar_count(); ++f) fill_ghosts_level(Scalar{f}, k - 1);
+    for (std::int32_t b = topo_.level_begin(k); b < topo_.level_begin(k + 1); ++b) {
+      if (from[b] >= 0) continue;
+      for (int f = 0; f < scalar_count(); ++f) prolong_block(Scalar{f}, b);
+      for (int f = 0; f < face_count(); ++f) prolong_block_faces(FaceVector{f}, b);
+    }
+  }
+}
+
+} // namespace qf

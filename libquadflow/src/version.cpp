@@ -1,0 +1,5 @@
+#include "quadflow/version.hpp"
+
+namespace qf {
+const char* version() { return QUADFLOW_VERSION; }
+} // namespace qf
