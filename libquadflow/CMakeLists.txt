@@ -3,6 +3,7 @@ configure_file(include/quadflow/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/quadflow/version.hpp @ONLY)
 
 add_library(quadflow
+  src/snapshot.cpp
   src/tree.cpp
   src/version.cpp
 )
@@ -15,7 +16,7 @@ target_include_directories(quadflow PUBLIC
 target_compile_features(quadflow PUBLIC cxx_std_20)
 target_link_libraries(quadflow
   PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen
-  PRIVATE $<BUILD_INTERFACE:quadflow_build_options>)
+  PRIVATE hdf5::hdf5 $<BUILD_INTERFACE:quadflow_build_options>)
 
 install(TARGETS quadflow EXPORT quadflowTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -5,6 +5,7 @@
 
 #include "quadflow/bc/boundary.hpp"
 #include "quadflow/field/intergrid.hpp"
+#include "quadflow/io/snapshot.hpp"
 #include "quadflow/io/state.hpp"
 #include "quadflow/tree/iterate.hpp"
 #include "quadflow/tree/key.hpp"

@@ -224,13 +224,29 @@ public:
       }
     }
 
+    // Neighbours, coarse to fine: a block's neighbour is a sibling or a child of one of its
+    // parent's neighbours, so only the root level needs a search.
     neighbours_.assign(n * neighbourhood, missing);
-    for (std::size_t b = 0; b < n; ++b)
+    for (std::size_t b = 0; b < n; ++b) {
+      const auto& k = keys_[b];
       for (int nb = 0; nb < neighbourhood; ++nb) {
         bool inside;
-        const Key<D> q = shifted(keys_[b], offset(nb), inside);
-        neighbours_[b * neighbourhood + nb] = inside ? find(q) : outside;
+        const auto o = offset(nb);
+        const Key<D> q = shifted(k, o, inside);
+        std::int32_t& slot = neighbours_[b * neighbourhood + nb];
+        if (!inside) {
+          slot = outside;
+        } else if (k.level == 0) {
+          slot = find(q);
+        } else {
+          std::array<int, D> up{};
+          for (int d = 0; d < D; ++d) up[d] = ((k.x[d] & 1) + o[d]) >> 1; // -1, 0 or 1
+          const std::int32_t p = parent_[b];
+          const std::int32_t pn = neighbours_[static_cast<std::size_t>(p) * neighbourhood + direction(up)];
+          slot = (pn < 0 || first_child_[pn] < 0) ? missing : first_child_[pn] + q.child_index();
+        }
       }
+    }
 
     leaves_.clear();
     for (std::size_t b = 0; b < n; ++b)
@@ -255,20 +271,25 @@ private:
   void balance(std::vector<std::vector<std::uint64_t>>& level) const {
     std::vector<std::uint64_t> add;
     for (int l = static_cast<int>(level.size()) - 1; l >= 2; --l) {
+      auto& up = level[l - 1];
       add.clear();
       for (auto m : level[l]) {
+        if (m & (children - 1)) continue; // one visit per family: siblings share the parent
         const Key<D> p = key_from_morton<D>(l, m).parent();
         for (int n = 0; n < neighbourhood; ++n) {
           bool inside;
           const Key<D> q = shifted(p, offset(n), inside);
-          if (!inside) continue;
+          if (!inside || has(up, q.morton())) continue;
           const Key<D> g = q.parent(); // q exists iff its whole family does
           for (int c = 0; c < children; ++c) add.push_back(g.child(c).morton());
         }
       }
-      auto& lv = level[l - 1];
-      lv.insert(lv.end(), add.begin(), add.end());
-      sort_unique(lv);
+      if (add.empty()) continue;
+      sort_unique(add);
+      const auto middle = static_cast<std::ptrdiff_t>(up.size());
+      up.insert(up.end(), add.begin(), add.end());
+      std::inplace_merge(up.begin(), up.begin() + middle, up.end());
+      up.erase(std::unique(up.begin(), up.end()), up.end());
     }
   }
 
