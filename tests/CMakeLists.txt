@@ -10,4 +10,25 @@ endfunction()
 
 qf_unit_test(test_key)
 qf_unit_test(test_topology)
+qf_unit_test(test_tree)
 qf_unit_test(test_ghosts)
+qf_unit_test(test_snapshot)
+# the test opens the files with the HDF5 API too, to check what a viewer would read
+target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)
+
+# The installed package as an outside project sees it: install into <build>/install-stage,
+# then configure, build and run tests/install/consumer against it (run_consumer.cmake). The
+# consumer gets quadflow's generator, compiler and configuration, and the link options of
+# quadflow's own executables: in the asan build the installed archives are instrumented
+# and cannot link without the sanitizer runtimes. RESOURCE_LOCK keeps any other test that
+# writes the stage from running at the same time.
+add_test(NAME install.consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DCONFIG=$<CONFIG> "-DGENERATOR=${CMAKE_GENERATOR}" -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -DEXPECTED_VERSION=${PROJECT_VERSION}
+    -DLIBDIR=${CMAKE_INSTALL_LIBDIR} -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
+    "-DLINK_OPTIONS=$<JOIN:$<TARGET_PROPERTY:quadflow_build_options,INTERFACE_LINK_OPTIONS>, >"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.cmake)
+set_tests_properties(install.consumer PROPERTIES
+  LABELS install RESOURCE_LOCK quadflow_install_stage TIMEOUT 600)

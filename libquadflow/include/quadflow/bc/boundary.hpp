@@ -10,11 +10,11 @@
 // splits the pieces under it: the silo's outlet is a Dirichlet segment of a no-slip bottom.
 //
 // The rule where a coarse cell's face lies partly on one piece and partly on another: its
-// ghost is the length-weighted mean of the ghosts each piece gives (each Dirichlet value
-// taken at the middle of its part). The ghost enters the face flux linearly, so the coarse
-// face then carries the length-weighted sum of the fluxes of its parts, the same whatever
-// the side the face straddles (no half-open tie rule that would treat the two ends of an
-// outlet differently).
+// ghost is the length-weighted mean of the ghosts each piece gives, every piece's data taken
+// at the face centre. The ghost enters the face flux linearly, so the coarse face carries
+// the length-weighted sum of the fluxes its parts would carry; the rule is the same at both
+// ends of a segment (no half-open tie rule treating the two edges of an outlet differently),
+// and it stays exact for linear fields whatever the pieces.
 #pragma once
 
 #include <algorithm>
@@ -87,10 +87,10 @@ public:
   template <class Point>
   double ghost(double t0, double t1, double interior, double delta, Point&& point) const {
     double sum = 0.0;
+    const auto [x, y] = point(0.5 * (t0 + t1));
     for (const auto& p : pieces_) {
       const double a = std::max(p.begin, t0), b = std::min(p.end, t1);
       if (b <= a) continue;
-      const auto [x, y] = point(0.5 * (a + b));
       const double g = p.bc.at(x, y);
       const double v = p.bc.type == BCType::dirichlet ? 2.0 * g - interior : interior + 2.0 * delta * g;
       if (a == t0 && b == t1) return v; // the usual case: one piece holds the whole face

@@ -1,0 +1,212 @@
+// Fields on the tree: restriction conserves integrals to round-off, bilinear prolongation is
+// second order, adaptation carries fields, faces are owned once and synchronised, and
+// reductions give the same bits on 1 and 2 threads.
+#include <quadflow/tree/iterate.hpp>
+#include <quadflow/tree/tree.hpp>
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <random>
+#include <set>
+#include <tuple>
+
+namespace {
+
+using qf::Decision;
+
+void refine_circle(qf::Tree& t, double cx, double cy, double r, int times) {
+  for (int n = 0; n < times; ++n)
+    t.adapt_cells([&](std::int32_t b, int i, int j) {
+      const double d = std::hypot(t.x(b, i) - cx, t.y(b, j) - cy) - r;
+      return std::abs(d) < 2 * t.h(b) && t.level(b) < t.max_level() ? Decision::refine : Decision::keep;
+    });
+}
+
+template <class F>
+void set_leaves(qf::Tree& t, qf::Scalar s, F&& f) {
+  const int B = t.block_size();
+  for (const auto b : t.leaves())
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+}
+
+double smooth(double x, double y) { return std::sin(2.1 * x + 0.3) * std::cos(1.7 * y - 0.2) + 0.1 * x * y; }
+
+} // namespace
+
+TEST(Tree, RejectsBadOptions) {
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {6, 8}), std::invalid_argument);  // not a power of two
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {8, 2}), std::invalid_argument);  // max_level < log2 B
+  EXPECT_THROW(qf::Tree(qf::Domain{0, 0, -1.0, 1, 1}, {}), std::invalid_argument);
+  EXPECT_THROW(qf::Tree(qf::Domain{0, 0, 1.0, 0, 1}, {}), std::invalid_argument);
+  qf::Tree t(qf::Domain{}, {});
+  t.add_scalar("p");
+  EXPECT_THROW(t.add_scalar("p"), std::invalid_argument);
+  EXPECT_EQ(t.find_scalar("p").id, 0);
+  EXPECT_EQ(t.find_scalar("q").id, -1);
+}
+
+TEST(Tree, GeometryOfLevels) {
+  qf::Tree t(qf::Domain{1.0, -2.0, 0.5, 3, 2}, {8, 9});
+  EXPECT_EQ(t.blocks(), 6);
+  EXPECT_EQ(t.level(0), 3);
+  EXPECT_DOUBLE_EQ(t.h(0), 0.5 / 8);
+  EXPECT_DOUBLE_EQ(t.x(0, 0), 1.0 + 0.5 * 0.5 / 8);
+  refine_circle(t, 1.75, -1.5, 0.3, 2);
+  double area = 0.0;
+  for (const auto b : t.leaves()) area += 64 * t.h(b) * t.h(b);
+  EXPECT_EQ(area, 1.5 * 1.0); // exact: sums of powers of two
+}
+
+TEST(Tree, RestrictionConservesTheIntegral) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1}, {8, 8});
+  refine_circle(t, 1.0, 0.5, 0.35, 5);
+  ASSERT_GE(t.topology().depth(), 4);
+  auto s = t.add_scalar("s");
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  set_leaves(t, s, [&](double, double) { return u(rng); });
+  std::vector<double> scratch;
+  const double leaves = qf::integral(t, s, scratch);
+  t.restrict_all(s);
+  // every level's cover of the domain has the same integral
+  for (int k = 0; k <= t.topology().depth(); ++k) {
+    // the cover of level k: its blocks, plus the leaves coarser than k
+    double sum = 0.0;
+    for (std::int32_t b = 0; b < t.blocks(); ++b) {
+      const int l = t.topology().key(b).level;
+      if (l == k || (l < k && t.topology().is_leaf(b)))
+        for (int j = 0; j < 8; ++j)
+          for (int i = 0; i < 8; ++i) sum += t.at(s, b, i, j) * t.h(b) * t.h(b);
+    }
+    EXPECT_NEAR(sum, leaves, 1e-14 * static_cast<double>(t.leaf_cells())) << "level " << k;
+  }
+}
+
+TEST(Tree, BilinearProlongationIsSecondOrder) {
+  // refine a uniform tree one level, the new cells prolonged; compare with the exact field
+  std::vector<double> errors;
+  for (int level = 4; level <= 7; ++level) {
+    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {8, level + 1});
+    while (t.level(t.leaves()[0]) < level)
+      t.adapt_cells([](std::int32_t, int, int) { return Decision::refine; });
+    auto s = t.add_scalar("s");
+    set_leaves(t, s, smooth);
+    for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top})
+      t.set_bc(s, side, qf::dirichlet(smooth));
+    t.adapt_cells([](std::int32_t, int, int) { return Decision::refine; });
+    double err = 0.0;
+    for (const auto b : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) err = std::max(err, std::abs(t.at(s, b, i, j) - smooth(t.x(b, i), t.y(b, j))));
+    errors.push_back(err);
+  }
+  for (std::size_t n = 1; n < errors.size(); ++n)
+    EXPECT_GT(errors[n - 1] / errors[n], 3.5) << "levels " << n + 3 << " -> " << n + 4 << ": " << errors[n - 1]
+                                              << " -> " << errors[n];
+}
+
+TEST(Tree, InjectionRefineThenCoarsenIsExact) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {8, 8});
+  refine_circle(t, 0.5, 0.5, 0.3, 1);
+  auto s = t.add_scalar("s", qf::intergrid_injection());
+  set_leaves(t, s, smooth);
+  const auto before = t.topology().keys().size();
+  std::map<std::tuple<int, int, int, int, int>, double> values;
+  for (const auto b : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const auto& k = t.topology().key(b);
+        values[{k.level, k.x[0], k.x[1], i, j}] = t.at(s, b, i, j);
+      }
+  const auto st = t.adapt_cells([](std::int32_t, int, int) { return Decision::refine; });
+  EXPECT_GT(st.refined, 0);
+  t.adapt_cells([](std::int32_t, int, int) { return Decision::coarsen; });
+  ASSERT_EQ(t.topology().keys().size(), before);
+  for (const auto b : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const auto& k = t.topology().key(b);
+        EXPECT_EQ(t.at(s, b, i, j), (values[{k.level, k.x[0], k.x[1], i, j}]));
+      }
+}
+
+TEST(Tree, EveryFaceOwnedOnceAndSynchronised) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 2, true, false}, {8, 8});
+  refine_circle(t, 0.9, 1.1, 0.5, 4);
+  const int B = 8, depth = t.topology().depth();
+  // faces in units of the finest cells
+  const auto unit = [&](std::int32_t b) { return std::int64_t(1) << (depth - t.topology().key(b).level); };
+  std::set<std::tuple<std::int64_t, std::int64_t, std::int64_t>> xfaces;
+  for (const auto b : t.leaves()) {
+    const auto o = t.owned_faces(b);
+    const auto& k = t.topology().key(b);
+    const auto w = unit(b);
+    const auto width = std::int64_t(2 * B) << depth; // periodic x: faces at x and x + width agree
+    for (int j = 0; j < B; ++j)
+      for (int i = o.xbegin; i < o.xend; ++i) {
+        const auto x = ((k.x[0] * B + i) * w) % width, y = (k.x[1] * B + j) * w;
+        EXPECT_TRUE(xfaces.insert({x, y, w}).second) << "x-face seen twice";
+      }
+  }
+  // every leaf cell's west face is an owned face, or the two halves of it are
+  for (const auto b : t.leaves()) {
+    const auto& k = t.topology().key(b);
+    const auto w = unit(b);
+    const auto width = std::int64_t(2 * B) << depth;
+    for (int j = 0; j < B; ++j) {
+      const auto x = ((k.x[0] * B) * w) % width, y = (k.x[1] * B + j) * w;
+      const bool whole = xfaces.count({x, y, w}) != 0;
+      const bool halves = w > 1 && xfaces.count({x, y, w / 2}) && xfaces.count({x, y + w / 2, w / 2});
+      EXPECT_TRUE(whole || halves);
+    }
+  }
+
+  // a linear flux on the owned faces: after sync every copy, and every refined block's
+  // faces, hold the exact face value
+  auto f = t.add_face_vector("uf");
+  auto ux = [](double x, double y) { return 0.5 + x - 2 * y; };
+  auto uy = [](double x, double y) { return -1.0 + 3 * x + y; };
+  for (const auto b : t.leaves()) {
+    const auto o = t.owned_faces(b);
+    const double h = t.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = o.xbegin; i < o.xend; ++i) t.face_x(f, b)[i + j * (B + 1)] = ux(t.x(b, i) - 0.5 * h, t.y(b, j));
+    for (int j = o.ybegin; j < o.yend; ++j)
+      for (int i = 0; i < B; ++i) t.face_y(f, b)[i + j * B] = uy(t.x(b, i), t.y(b, j) - 0.5 * h);
+  }
+  t.sync_faces(f);
+  double worst = 0.0;
+  for (std::int32_t b = 0; b < t.blocks(); ++b) {
+    const double h = t.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) {
+        double x = t.x(b, i) - 0.5 * h;
+        if (x >= 2.0 - 1e-12) x -= 2.0; // the periodic copy at the east side
+        worst = std::max(worst, std::abs(t.face_x(f, b)[i + j * (B + 1)] - ux(x, t.y(b, j))));
+      }
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i)
+        worst = std::max(worst, std::abs(t.face_y(f, b)[i + j * B] - uy(t.x(b, i), t.y(b, j) - 0.5 * h)));
+  }
+  EXPECT_LT(worst, 1e-13);
+}
+
+TEST(Tree, ReductionsAreBitwiseTheSameOnOneAndTwoThreads) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1}, {8, 9});
+  refine_circle(t, 1.0, 0.5, 0.3, 5);
+  auto s = t.add_scalar("s");
+  set_leaves(t, s, [](double x, double y) { return std::exp(x) * std::sin(40 * y) + 1e-9 * x; });
+  std::vector<double> scratch;
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const double one = qf::integral(t, s, scratch);
+  omp_set_num_threads(2);
+  const double two = qf::integral(t, s, scratch);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(std::memcmp(&one, &two, sizeof one), 0);
+}
