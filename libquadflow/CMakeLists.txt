@@ -4,6 +4,7 @@ configure_file(include/quadflow/version.hpp.in
 
 add_library(quadflow
   src/snapshot.cpp
+  src/aligned.cpp
   src/tree.cpp
   src/version.cpp
 )

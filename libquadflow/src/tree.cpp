@@ -76,6 +76,15 @@ FaceVector Tree::find_face_vector(const std::string& name) const {
   return FaceVector{-1};
 }
 
+std::size_t Tree::memory_bytes() const {
+  std::size_t bytes = sizeof(*this) + topo_.memory_bytes() + h_.capacity() * sizeof(double) +
+                      owned_.capacity() * sizeof(OwnedFaces) +
+                      (fill_order_.capacity() + restrict_order_.capacity()) * sizeof(std::int32_t);
+  for (const auto& f : cells_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
+  for (const auto& f : faces_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
+  return bytes;
+}
+
 // ---- caches ------------------------------------------------------------------------------
 
 void Tree::derive_caches() {
@@ -136,12 +145,16 @@ void Tree::restrict_block(Scalar f, std::int32_t b) {
   for (int c = 0; c < Topo::children; ++c) {
     const double* child = cells(f, first + c);
     double* dst = parent + (c & 1) * half + (c >> 1) * half * P_;
-    if (ops.restriction == restrict_average) { // the default, inlined so it vectorises
-      for (int j = 0; j < half; ++j)
-        for (int i = 0; i < half; ++i) {
-          const double* s = child + 2 * i + 2 * j * P_;
-          dst[i + j * P_] = 0.25 * ((s[0] + s[1]) + (s[P_] + s[P_ + 1]));
-        }
+    if (ops.restriction == restrict_average) {
+      // the default, inlined: vertical pair sums first (unit stride, vectorised), then the
+      // horizontal pairs; the same additions as restrict_average, in the same order
+      double column[64];
+      for (int j = 0; j < half; ++j) {
+        const double* r0 = child + 2 * j * P_;
+        const double* r1 = r0 + P_;
+        for (int i = 0; i < B_; ++i) column[i] = r0[i] + r1[i];
+        for (int i = 0; i < half; ++i) dst[i + j * P_] = 0.25 * (column[2 * i] + column[2 * i + 1]);
+      }
     } else {
       for (int j = 0; j < half; ++j)
         for (int i = 0; i < half; ++i) dst[i + j * P_] = ops.restriction(child + 2 * i + 2 * j * P_, P_);
@@ -161,16 +174,21 @@ void Tree::prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0,
   const double* coarse = cf.data.data() + p * S_ + G * P_ + G;
   double* fine = cf.data.data() + b * S_ + G * P_ + G;
   const int ox = (k.x[0] & 1) * B_, oy = (k.x[1] & 1) * B_;
-  const auto prolong = cf.ops.prolongation;
-  for (int j = y0; j < y1; ++j) {
-    const int gy = j + oy;
-    const int cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
-    for (int i = x0; i < x1; ++i) {
-      const int gx = i + ox;
-      const int ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
-      fine[i + j * P_] = prolong(coarse + ci + cj * P_, P_, sx, sy);
+  auto region = [&](auto prolong) {
+    for (int j = y0; j < y1; ++j) {
+      const int gy = j + oy;
+      const int cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
+      for (int i = x0; i < x1; ++i) {
+        const int gx = i + ox;
+        const int ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
+        fine[i + j * P_] = prolong(coarse + ci + cj * P_, P_, sx, sy);
+      }
     }
-  }
+  };
+  if (cf.ops.prolongation == prolong_bilinear)
+    region(prolong_bilinear); // the default, inlined
+  else
+    region(cf.ops.prolongation);
 }
 
 void Tree::prolong_block(Scalar f, std::int32_t b) { prolong_ghosts(cells_[f.id], b, 0, B_, 0, B_); }
@@ -180,22 +198,46 @@ void Tree::prolong_block(Scalar f, std::int32_t b) { prolong_ghosts(cells_[f.id]
 void Tree::fill_block_ghosts(Scalar f, std::int32_t b) {
   auto& cf = cells_[f.id];
   double* a = cells(f, b);
-  // the index range of each neighbourhood offset, in b and (shifted by -o B) in the neighbour
-  const int lo[3] = {-G, 0, B_}, hi[3] = {0, B_, B_ + G};
-  for (int d = 0; d < Topo::neighbourhood; ++d) {
-    if (d == Topo::self) continue;
-    const auto o = Topo::offset(d);
-    const auto nb = topo_.neighbour(b, d);
-    const int x0 = lo[o[0] + 1], x1 = hi[o[0] + 1], y0 = lo[o[1] + 1], y1 = hi[o[1] + 1];
-    if (nb >= 0) {
-      const double* src = cells(f, nb) - o[0] * B_ - o[1] * B_ * P_;
-      for (int j = y0; j < y1; ++j) {
-        double* drow = a + j * P_;
-        const double* srow = src + j * P_;
-        for (int i = x0; i < x1; ++i) drow[i] = srow[i];
-      }
-    } else if (nb == Topo::missing) {
-      prolong_ghosts(cf, b, x0, x1, y0, y1);
+  const int B = B_;
+  const auto P = P_;
+  const std::int32_t* nb = topo_.neighbours(b);
+  bool prolong = false;
+  // faces: two rows (south, north) or two columns (west, east) from the neighbour's edge
+  if (nb[south] >= 0) {
+    const double* s = cells(f, nb[south]) + B * P;
+    for (int j = -G; j < 0; ++j)
+      for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
+  }
+  if (nb[north] >= 0) {
+    const double* s = cells(f, nb[north]) - B * P;
+    for (int j = B; j < B + G; ++j)
+      for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
+  }
+  if (nb[west] >= 0) {
+    const double* s = cells(f, nb[west]) + B;
+    for (int j = 0; j < B; ++j) a[j * P - 2] = s[j * P - 2], a[j * P - 1] = s[j * P - 1];
+  }
+  if (nb[east] >= 0) {
+    const double* s = cells(f, nb[east]) - B;
+    for (int j = 0; j < B; ++j) a[j * P + B] = s[j * P + B], a[j * P + B + 1] = s[j * P + B + 1];
+  }
+  // corners: 2 x 2 cells from the diagonal neighbour
+  for (int d : {0, 2, 6, 8}) {
+    if (nb[d] < 0) continue;
+    const int ox = d % 3 - 1, oy = d / 3 - 1;
+    const int i0 = ox < 0 ? -G : B, j0 = oy < 0 ? -G : B;
+    const double* s = cells(f, nb[d]) - ox * B - oy * B * P;
+    for (int j = j0; j < j0 + G; ++j)
+      for (int i = i0; i < i0 + G; ++i) a[i + j * P] = s[i + j * P];
+  }
+  for (int d = 0; d < Topo::neighbourhood; ++d) prolong |= nb[d] == Topo::missing;
+  // regions whose neighbour is coarser: prolonged from the parent's ring
+  if (prolong) {
+    const int lo[3] = {-G, 0, B}, hi[3] = {0, B, B + G};
+    for (int d = 0; d < Topo::neighbourhood; ++d) {
+      if (nb[d] != Topo::missing) continue;
+      const int ox = d % 3, oy = d / 3;
+      prolong_ghosts(cf, b, lo[ox], hi[ox], lo[oy], hi[oy]);
     }
   }
   boundary_ghosts(cf, a, b);
@@ -381,18 +423,21 @@ void Tree::rebuild(std::vector<Key<2>> keys) {
   for (std::size_t b = 0; b < n; ++b) from[b] = old.find(topo_.key(static_cast<std::int32_t>(b)));
   derive_caches();
 
-  for (auto& cf : cells_) {
-    Array data(S_ * n);
-    for (std::size_t b = 0; b < n; ++b)
-      if (from[b] >= 0) std::memcpy(data.data() + b * S_, cf.data.data() + from[b] * S_, S_ * sizeof(double));
-    cf.data = std::move(data);
-  }
-  for (auto& ff : faces_) {
-    Array data(F_ * n);
-    for (std::size_t b = 0; b < n; ++b)
-      if (from[b] >= 0) std::memcpy(data.data() + b * F_, ff.data.data() + from[b] * F_, F_ * sizeof(double));
-    ff.data = std::move(data);
-  }
+  // Kept blocks are copied whole; new blocks start as zeros (ghosts included, so that files
+  // and checksums never see uninitialised memory) and are prolonged below.
+  auto transfer = [&](Array& data, std::size_t per_block) {
+    spare_.resize(per_block * n);
+    for (std::size_t b = 0; b < n; ++b) {
+      double* dst = spare_.data() + b * per_block;
+      if (from[b] >= 0)
+        std::memcpy(dst, data.data() + static_cast<std::size_t>(from[b]) * per_block, per_block * sizeof(double));
+      else
+        std::memset(dst, 0, per_block * sizeof(double));
+    }
+    data.swap(spare_);
+  };
+  for (auto& cf : cells_) transfer(cf.data, S_);
+  for (auto& ff : faces_) transfer(ff.data, F_);
 
   // New blocks, coarse to fine: each level's rings are filled before the next level is
   // prolonged from them.

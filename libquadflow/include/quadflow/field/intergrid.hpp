@@ -15,7 +15,7 @@ namespace qf {
 
 /// Volume average of the 2 x 2 children starting at f: conserves the integral exactly.
 inline double restrict_average(const double* f, std::ptrdiff_t stride) {
-  return 0.25 * ((f[0] + f[1]) + (f[stride] + f[stride + 1]));
+  return 0.25 * ((f[0] + f[stride]) + (f[1] + f[stride + 1]));
 }
 
 /// Bilinear prolongation (weights 9, 3, 3, 1 over 16): exact for bilinear fields and second

@@ -92,6 +92,10 @@ public:
   std::int32_t neighbour(std::int32_t b, int n) const {
     return neighbours_[static_cast<std::size_t>(b) * neighbourhood + n];
   }
+  /// the whole neighbourhood of b, indexed by direction()
+  const std::int32_t* neighbours(std::int32_t b) const {
+    return neighbours_.data() + static_cast<std::size_t>(b) * neighbourhood;
+  }
   /// leaves in Z order
   std::span<const std::int32_t> leaves() const { return leaves_; }
   /// deepest level that holds a block
@@ -110,6 +114,14 @@ public:
   }
   /// number of blocks across the domain at level l in direction d
   std::int64_t extent(int l, int d) const { return std::int64_t(roots_[d]) << l; }
+
+  /// bytes held by the topology (keys, codes, links, leaf list)
+  std::size_t memory_bytes() const {
+    return keys_.capacity() * sizeof(Key<D>) + morton_.capacity() * sizeof(std::uint64_t) +
+           (level_begin_.capacity() + parent_.capacity() + first_child_.capacity() + neighbours_.capacity() +
+            leaves_.capacity()) *
+               sizeof(std::int32_t);
+  }
 
   /// the block with key k, or -1 (binary search within its level)
   std::int32_t find(const Key<D>& k) const {

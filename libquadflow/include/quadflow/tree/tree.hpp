@@ -33,6 +33,7 @@
 #include "quadflow/bc/boundary.hpp"
 #include "quadflow/field/intergrid.hpp"
 #include "quadflow/tree/topology.hpp"
+#include "quadflow/util/aligned.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -40,6 +41,7 @@
 #include <new>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace qf {
@@ -72,17 +74,6 @@ struct FaceVector {
   int id = -1;
 };
 
-/// 64-byte aligned storage: padded blocks start on cache lines.
-template <class T>
-struct AlignedAllocator {
-  using value_type = T;
-  AlignedAllocator() = default;
-  template <class U>
-  AlignedAllocator(const AlignedAllocator<U>&) {}
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
-  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{64}); }
-  friend bool operator==(const AlignedAllocator&, const AlignedAllocator&) { return true; }
-};
 using Array = std::vector<double, AlignedAllocator<double>>;
 
 /// What an adaptation did.
@@ -124,6 +115,9 @@ public:
   double y(std::int32_t b, int j) const { return domain_.y0 + (topo_.key(b).x[1] * B_ + j + 0.5) * h(b); }
   /// block level whose cells have cell level l
   int block_level(int cell_level) const { return cell_level - log2B_; }
+
+  /// bytes held by the tree: topology, caches and every field (all levels, ghosts included)
+  std::size_t memory_bytes() const;
 
   // ---- fields ------------------------------------------------------------------------
   Scalar add_scalar(const std::string& name, InterGrid ops = {});
@@ -236,6 +230,7 @@ private:
   std::vector<double> h_;            // cell size per tree level
   std::vector<CellField> cells_;
   std::vector<FaceField> faces_;
+  Array spare_; // the storage a rebuild writes into, kept so that adapting allocates rarely
   std::vector<OwnedFaces> owned_;    // per block (meaningful for leaves)
   std::vector<std::int32_t> fill_order_;     // blocks whose rings fill_ghosts fills, coarse first
   std::vector<std::int32_t> restrict_order_; // refined blocks whose values those rings read, fine first
