@@ -10,8 +10,12 @@
 // Figures, per leaf cell:
 //   bytes_per_leaf         everything the tree holds (all levels, ghost rings, topology and
 //                          caches, one scalar field) / leaf cells
-//   adapt_ns_per_leaf      the adapt calls (refine + balance + rebuild, carrying the scalar)
-//                          that build the case from its root blocks / final leaf cells
+//   adapt_ns_per_leaf      one adapt call (refine + balance + coarsen + rebuild, carrying
+//                          the scalar) in a steady run / leaf cells before the call:
+//                          circle12's circle moves one finest cell per call (16 calls),
+//                          uniform10 coarsens to level 9 and refines back (2 calls)
+//   build_ns_per_leaf      the adapt calls that build the case from its root blocks / final
+//                          leaf cells (mostly first touches of new memory)
 //   laplacian_ns_per_leaf  one 5-point Laplacian sweep over all leaves, single thread,
 //                          including fill_ghosts (restriction, copies, prolongation at
 //                          jumps, boundary conditions) / leaf cells; median of the repeats
@@ -39,7 +43,7 @@ struct Result {
   std::string name;
   int block_size;
   std::int64_t leaves, blocks;
-  double bytes_per_leaf, adapt_ns_per_leaf, laplacian_ns_per_leaf, fill_ns_per_leaf, checksum;
+  double bytes_per_leaf, adapt_ns_per_leaf, build_ns_per_leaf, laplacian_ns_per_leaf, fill_ns_per_leaf, checksum;
 };
 
 /// 5-point Laplacian of a into out on leaf block b (ghosts of a filled)
@@ -62,27 +66,49 @@ Result run(const std::string& name, int B, int repeat) {
   const int max_level = circle ? 12 : 10;
   qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {B, max_level});
   auto s = t.add_scalar("s");
-  const auto out_of_band = [&](std::int32_t b, int i, int j) {
-    const double d = std::hypot(t.x(b, i) - 0.5, t.y(b, j) - 0.5) - 0.25;
-    return std::abs(d) >= 2.0 * t.h(b);
+  // The policy's decisions are taken before the clock starts: they are the user's cost,
+  // not the tree's. `cx` moves the circle.
+  double cx = 0.5;
+  const auto band = [&](std::int32_t b, int i, int j) {
+    return std::abs(std::hypot(t.x(b, i) - cx, t.y(b, j) - 0.5) - 0.25) < 2.0 * t.h(b);
   };
-  // build, timing the adapt calls only (the policy's decisions are taken before the clock
-  // starts: they are the user's cost, not the tree's)
-  double adapt_seconds = 0.0;
   std::vector<qf::Decision> decisions;
-  for (;;) {
+  const auto decide = [&](bool coarsen_outside) {
     decisions.assign(static_cast<std::size_t>(t.blocks()), qf::Decision::keep);
     for (const auto b : t.leaves()) {
-      if (t.level(b) >= max_level) continue;
-      bool refine = !circle;
-      for (int j = 0; j < B && !refine; ++j)
-        for (int i = 0; i < B && !refine; ++i) refine = !out_of_band(b, i, j);
-      if (refine) decisions[static_cast<std::size_t>(b)] = qf::Decision::refine;
+      bool in = !circle;
+      for (int j = 0; j < B && !in; ++j)
+        for (int i = 0; i < B && !in; ++i) in = band(b, i, j);
+      if (in && t.level(b) < max_level) decisions[static_cast<std::size_t>(b)] = qf::Decision::refine;
+      if (!in && coarsen_outside) decisions[static_cast<std::size_t>(b)] = qf::Decision::coarsen;
     }
+  };
+  // build from the root blocks
+  double build_seconds = 0.0;
+  for (;;) {
+    decide(false);
     const auto t0 = Clock::now();
     const auto st = t.adapt(decisions);
-    adapt_seconds += seconds_since(t0);
+    build_seconds += seconds_since(t0);
     if (st.refined == 0) break;
+  }
+  const double built_cells = static_cast<double>(t.leaf_cells());
+  const double bytes = static_cast<double>(t.memory_bytes()) / built_cells;
+  // steady adaptation, as in a run: the circle moves by one finest cell per call (refining
+  // ahead, coarsening behind); uniform10 coarsens everything one level and refines it back
+  double adapt_seconds = 0.0, adapted_cells = 0.0;
+  const int calls = circle ? 16 : 2;
+  for (int n = 0; n < calls; ++n) {
+    if (circle) {
+      cx += std::ldexp(1.0, -max_level);
+      decide(true);
+    } else {
+      decisions.assign(static_cast<std::size_t>(t.blocks()), n % 2 ? qf::Decision::refine : qf::Decision::coarsen);
+    }
+    adapted_cells += static_cast<double>(t.leaf_cells());
+    const auto t0 = Clock::now();
+    t.adapt(decisions);
+    adapt_seconds += seconds_since(t0);
   }
   const auto P = t.stride();
   for (const auto b : t.leaves())
@@ -90,7 +116,6 @@ Result run(const std::string& name, int B, int repeat) {
       for (int i = 0; i < B; ++i) t.cells(s, b)[i + j * P] = std::sin(6.0 * t.x(b, i)) * std::cos(5.0 * t.y(b, j));
   for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top})
     t.set_bc(s, side, qf::dirichlet(0.0));
-  const double bytes = static_cast<double>(t.memory_bytes());
   auto lap = t.add_scalar("laplacian"); // not counted in the bytes: the kernel's output
 
   std::vector<double> sweep, fill;
@@ -115,8 +140,9 @@ Result run(const std::string& name, int B, int repeat) {
           B,
           t.leaf_cells(),
           t.blocks(),
-          bytes / cells,
-          1e9 * adapt_seconds / cells,
+          bytes,
+          1e9 * adapt_seconds / adapted_cells,
+          1e9 * build_seconds / built_cells,
           1e9 * sweep[sweep.size() / 2] / cells,
           1e9 * fill[fill.size() / 2] / cells,
           checksum};
@@ -173,15 +199,15 @@ int main(int argc, char** argv) {
 
   const int default_block = 8;
   std::vector<Result> results;
-  std::printf("%-10s %4s %10s %8s %10s %10s %10s %10s\n", "case", "B", "leaves", "blocks", "bytes/leaf",
-              "adapt ns", "fill ns", "lapl ns");
+  std::printf("%-10s %4s %10s %8s %10s %9s %9s %9s %9s\n", "case", "B", "leaves", "blocks", "bytes/leaf",
+              "build ns", "adapt ns", "fill ns", "lapl ns");
   for (const char* name : {"uniform10", "circle12"})
     for (int B : sizes) {
       if (!only.empty() && only != name) continue;
       const auto r = run(name, B, repeat);
-      std::printf("%-10s %4d %10lld %8lld %10.1f %10.2f %10.2f %10.2f\n", r.name.c_str(), r.block_size,
+      std::printf("%-10s %4d %10lld %8lld %10.1f %9.2f %9.2f %9.2f %9.2f\n", r.name.c_str(), r.block_size,
                   static_cast<long long>(r.leaves), static_cast<long long>(r.blocks), r.bytes_per_leaf,
-                  r.adapt_ns_per_leaf, r.fill_ns_per_leaf, r.laplacian_ns_per_leaf);
+                  r.build_ns_per_leaf, r.adapt_ns_per_leaf, r.fill_ns_per_leaf, r.laplacian_ns_per_leaf);
       std::fflush(stdout);
       results.push_back(r);
     }
@@ -203,6 +229,7 @@ int main(int argc, char** argv) {
                             {"blocks", r.blocks},
                             {"bytes_per_leaf", r.bytes_per_leaf},
                             {"adapt_ns_per_leaf", r.adapt_ns_per_leaf},
+                            {"build_ns_per_leaf", r.build_ns_per_leaf},
                             {"fill_ns_per_leaf", r.fill_ns_per_leaf},
                             {"laplacian_ns_per_leaf", r.laplacian_ns_per_leaf}};
     };

@@ -111,8 +111,13 @@ void Tree::derive_caches() {
     for (int d = 0; d < Topo::neighbourhood; ++d)
       if (d != Topo::self && topo_.neighbour(b, d) == Topo::missing) fill[topo_.parent(b)] = 1;
   }
-  // Which refined blocks they read: refined neighbours, refined blocks of the fill set
-  // (whose interior the prolongation reads), and all their refined descendants.
+  // Which refined blocks they read: refined neighbours (copied from) and refined blocks of
+  // the fill set (whose interior the prolongation reads). Each is restricted from its
+  // children as they stand, without restricting its refined children first: by the 2:1
+  // balance the cells a ring reads lie over children that are leaves (a refined child there
+  // would put leaves two levels apart), so deeper restriction would only pay for values
+  // nobody reads. Tree.FillGhostsReadsOnlyWhatItRestricts checks this with NaN planted in
+  // every unrestricted refined block.
   for (std::int32_t b = 0; b < blocks(); ++b) {
     if (!fill[b]) continue;
     if (!topo_.is_leaf(b)) restrict[b] = 1;
@@ -120,12 +125,6 @@ void Tree::derive_caches() {
       const auto nb = topo_.neighbour(b, d);
       if (nb >= 0 && !topo_.is_leaf(nb)) restrict[nb] = 1;
     }
-  }
-  for (std::int32_t b = 0; b < blocks(); ++b) {
-    if (!restrict[b]) continue;
-    const auto c = topo_.first_child(b);
-    for (int k = 0; k < Topo::children; ++k)
-      if (!topo_.is_leaf(c + k)) restrict[c + k] = 1;
   }
   fill_order_.clear();
   restrict_order_.clear();
@@ -426,15 +425,16 @@ void Tree::rebuild(std::vector<Key<2>> keys) {
   // Kept blocks are copied whole; new blocks start as zeros (ghosts included, so that files
   // and checksums never see uninitialised memory) and are prolonged below.
   auto transfer = [&](Array& data, std::size_t per_block) {
-    spare_.resize(per_block * n);
+    Array out;
+    out.resize(per_block * n); // uninitialised (util/aligned.hpp)
     for (std::size_t b = 0; b < n; ++b) {
-      double* dst = spare_.data() + b * per_block;
+      double* dst = out.data() + b * per_block;
       if (from[b] >= 0)
         std::memcpy(dst, data.data() + static_cast<std::size_t>(from[b]) * per_block, per_block * sizeof(double));
       else
         std::memset(dst, 0, per_block * sizeof(double));
     }
-    data.swap(spare_);
+    data.swap(out);
   };
   for (auto& cf : cells_) transfer(cf.data, S_);
   for (auto& ff : faces_) transfer(ff.data, F_);

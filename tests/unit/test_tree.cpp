@@ -210,3 +210,46 @@ TEST(Tree, ReductionsAreBitwiseTheSameOnOneAndTwoThreads) {
   omp_set_num_threads(threads);
   EXPECT_EQ(std::memcmp(&one, &two, sizeof one), 0);
 }
+
+TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
+  // Random adaptive trees with NaN in every refined block: fill_ghosts must give every leaf
+  // ring the same bits as a fill after a full restriction, so it may read refined blocks
+  // only where it restricted them first.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 12; ++trial) {
+    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1, trial % 3 == 0, trial % 4 == 0}, {4, 9});
+    for (int n = 0; n < 10; ++n) {
+      std::vector<Decision> d(static_cast<std::size_t>(t.blocks()), Decision::keep);
+      for (const auto b : t.leaves()) {
+        const double r = u(rng);
+        d[b] = r < 0.35 ? Decision::refine : r > 0.85 ? Decision::coarsen : Decision::keep;
+      }
+      t.adapt(d);
+    }
+    ASSERT_GE(t.topology().depth(), 4);
+    auto a = t.add_scalar("a");
+    auto ref = t.add_scalar("ref");
+    for (std::int32_t b = 0; b < t.blocks(); ++b)
+      for (int j = -2; j < 6; ++j)
+        for (int i = -2; i < 6; ++i) {
+          const double v = u(rng);
+          t.at(a, b, i, j) = t.topology().is_leaf(b) ? v : std::nan("");
+          t.at(ref, b, i, j) = v;
+        }
+    for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
+      t.set_bc(a, side, qf::dirichlet(0.5));
+      t.set_bc(ref, side, qf::dirichlet(0.5));
+    }
+    t.restrict_all(ref);
+    t.fill_ghosts(ref);
+    t.fill_ghosts(a);
+    for (const auto b : t.leaves())
+      for (int j = -2; j < 6; ++j)
+        for (int i = -2; i < 6; ++i) {
+          const double x = t.at(a, b, i, j), y = t.at(ref, b, i, j);
+          ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0) << "trial " << trial << " block " << b << " cell " << i
+                                                       << "," << j << ": " << x << " vs " << y;
+        }
+  }
+}

@@ -174,8 +174,9 @@ public:
   // ---- inter-grid --------------------------------------------------------------------
   /// Restrict every refined block from its children, finest first.
   void restrict_all(Scalar f);
-  /// Give every leaf block's ghost ring its values (restricting and prolonging only what
-  /// those values depend on).
+  /// Give every leaf block's ghost ring its values, restricting and prolonging only what
+  /// those values depend on: refined blocks then hold their children's restriction only
+  /// where a leaf's ring reads them (restrict_all gives them all of it).
   void fill_ghosts(Scalar f);
   void fill_ghosts(std::span<const Scalar> fs) {
     for (auto f : fs) fill_ghosts(f);
@@ -230,7 +231,6 @@ private:
   std::vector<double> h_;            // cell size per tree level
   std::vector<CellField> cells_;
   std::vector<FaceField> faces_;
-  Array spare_; // the storage a rebuild writes into, kept so that adapting allocates rarely
   std::vector<OwnedFaces> owned_;    // per block (meaningful for leaves)
   std::vector<std::int32_t> fill_order_;     // blocks whose rings fill_ghosts fills, coarse first
   std::vector<std::int32_t> restrict_order_; // refined blocks whose values those rings read, fine first
