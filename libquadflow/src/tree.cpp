@@ -132,6 +132,16 @@ void Tree::derive_caches() {
     if (fill[b]) fill_order_.push_back(b);
   for (std::int32_t b = blocks() - 1; b >= 0; --b)
     if (restrict[b]) restrict_order_.push_back(b);
+  // where each level starts in the two orders
+  auto levels = [&](const std::vector<std::int32_t>& order, std::vector<std::size_t>& begin) {
+    begin.assign(1, 0);
+    for (std::size_t k = 1; k < order.size(); ++k)
+      if (topo_.key(order[k]).level != topo_.key(order[k - 1]).level) begin.push_back(k);
+    begin.push_back(order.size());
+    if (order.empty()) begin.assign(1, 0);
+  };
+  levels(fill_order_, fill_levels_);
+  levels(restrict_order_, restrict_levels_);
 }
 
 // ---- restriction and prolongation --------------------------------------------------------
@@ -280,13 +290,27 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const
   }
 }
 
+// Level by level, each level's blocks in parallel: a block's restriction writes only its own
+// cells and reads its children's; its ring fill writes only its ring and reads same-level
+// interiors and its parent's ring, finished one level up. No reduction, so the bits do not
+// depend on the thread count.
 void Tree::fill_ghosts(Scalar f) {
-  for (const auto b : restrict_order_) restrict_block(f, b);
-  for (const auto b : fill_order_) fill_block_ghosts(f, b);
+  for (std::size_t l = 0; l + 1 < restrict_levels_.size(); ++l) {
+    const auto b0 = static_cast<std::int64_t>(restrict_levels_[l]), b1 = static_cast<std::int64_t>(restrict_levels_[l + 1]);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
+    for (std::int64_t n = b0; n < b1; ++n) restrict_block(f, restrict_order_[n]);
+  }
+  for (std::size_t l = 0; l + 1 < fill_levels_.size(); ++l) {
+    const auto b0 = static_cast<std::int64_t>(fill_levels_[l]), b1 = static_cast<std::int64_t>(fill_levels_[l + 1]);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
+    for (std::int64_t n = b0; n < b1; ++n) fill_block_ghosts(f, fill_order_[n]);
+  }
 }
 
 void Tree::fill_ghosts_level(Scalar f, int k) {
-  for (std::int32_t b = topo_.level_begin(k); b < topo_.level_begin(k + 1); ++b) fill_block_ghosts(f, b);
+  const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
+  for (std::int32_t b = b0; b < b1; ++b) fill_block_ghosts(f, b);
 }
 
 // ---- faces -------------------------------------------------------------------------------

@@ -209,6 +209,21 @@ TEST(Tree, ReductionsAreBitwiseTheSameOnOneAndTwoThreads) {
   const double two = qf::integral(t, s, scratch);
   omp_set_num_threads(threads);
   EXPECT_EQ(std::memcmp(&one, &two, sizeof one), 0);
+
+  // the ghost fill (parallel per level) too, and the adaptation it feeds
+  auto copy = t.add_scalar("copy");
+  t.data(copy) = t.data(s);
+  for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
+    t.set_bc(s, side, qf::dirichlet(0.25));
+    t.set_bc(copy, side, qf::dirichlet(0.25));
+  }
+  omp_set_num_threads(1);
+  t.fill_ghosts(s);
+  omp_set_num_threads(2);
+  t.fill_ghosts(copy);
+  refine_circle(t, 0.7, 0.4, 0.2, 1);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(std::memcmp(t.data(s).data(), t.data(copy).data(), t.data(s).size() * sizeof(double)), 0);
 }
 
 TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {

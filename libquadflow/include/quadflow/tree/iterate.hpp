@@ -44,6 +44,30 @@ void for_each_leaf_cell(const Tree& tree, F&& f) {
   });
 }
 
+/// f(block, i, j) for every x-face of the leaf tiling, each once (tree.owned_faces): face i
+/// of row j is the west side of cell (i, j); at a resolution jump the fine faces are visited.
+template <class F>
+void for_each_face_x(const Tree& tree, F&& f) {
+  const int B = tree.block_size();
+  for_each_leaf(tree, [&](std::int32_t b) {
+    const auto o = tree.owned_faces(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = o.xbegin; i < o.xend; ++i) f(b, i, j);
+  });
+}
+
+/// f(block, i, j) for every y-face of the leaf tiling, each once: face j of column i is the
+/// south side of cell (i, j).
+template <class F>
+void for_each_face_y(const Tree& tree, F&& f) {
+  const int B = tree.block_size();
+  for_each_leaf(tree, [&](std::int32_t b) {
+    const auto o = tree.owned_faces(b);
+    for (int j = o.ybegin; j < o.yend; ++j)
+      for (int i = 0; i < B; ++i) f(b, i, j);
+  });
+}
+
 /// Sum over leaf blocks of f(block) (a double), the same bits for any thread count.
 /// `scratch` holds one slot per leaf (kept by the caller so that loops do not allocate).
 template <class F>

@@ -234,6 +234,7 @@ private:
   std::vector<OwnedFaces> owned_;    // per block (meaningful for leaves)
   std::vector<std::int32_t> fill_order_;     // blocks whose rings fill_ghosts fills, coarse first
   std::vector<std::int32_t> restrict_order_; // refined blocks whose values those rings read, fine first
+  std::vector<std::size_t> fill_levels_, restrict_levels_; // where each level starts in them
 };
 
 template <class F>
