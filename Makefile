@@ -32,10 +32,12 @@ bench: build
 	@mkdir -p out/bench
 	@$(BUILD)/benchmarks/bench_tree --json out/bench/bench_tree.json
 
+# ctest through the asan test preset: it carries the sanitizers' runtime options
+# (ASAN_OPTIONS, UBSAN_OPTIONS) and the exclusion of label validate, in one place.
 asan: deps
 	@cmake --preset asan > /dev/null
 	@cmake --build build-asan -j $(JOBS)
-	@cd build-asan && ctest --output-on-failure -j $(JOBS) -LE validate
+	@ctest --preset asan --output-on-failure -j $(JOBS)
 
 install: build
 	@cmake --install $(BUILD) --prefix $(PREFIX)

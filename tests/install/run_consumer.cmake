@@ -42,7 +42,7 @@ endif()
 # each other's stage mid-build. ctest's RESOURCE_LOCK only orders tests of one ctest run, so
 # the stage is also guarded by a file lock that any process respects; it is released when
 # this script exits, whatever the outcome.
-file(LOCK "${BUILD_DIR}/install-stage.lock" GUARD PROCESS TIMEOUT 900 RESULT_VARIABLE lock_error)
+file(LOCK "${BUILD_DIR}/install-stage.lock" GUARD PROCESS TIMEOUT 300 RESULT_VARIABLE lock_error)
 if(lock_error)
   message(FATAL_ERROR "install.consumer: could not lock ${BUILD_DIR}/install-stage.lock: ${lock_error}")
 endif()
