@@ -17,8 +17,10 @@
 //   build_ns_per_leaf      the adapt calls that build the case from its root blocks / final
 //                          leaf cells (mostly first touches of new memory)
 //   laplacian_ns_per_leaf  one 5-point Laplacian sweep over all leaves, single thread,
-//                          including fill_ghosts (restriction, copies, prolongation at
-//                          jumps, boundary conditions) / leaf cells; median of the repeats
+//                          including the fill of every ghost it reads (fill_ghosts with
+//                          the 5-point halo: restriction, copies, prolongation at jumps,
+//                          boundary conditions) / leaf cells; median of the repeats
+//   fill_ns_per_leaf       that fill alone
 #include <quadflow/quadflow.hpp>
 
 #include <nlohmann/json.hpp>
@@ -122,11 +124,12 @@ Result run(const std::string& name, int B, int repeat) {
   const auto kernel = [&] {
     for (const auto b : t.leaves()) laplacian(t, s, lap, b);
   };
-  t.fill_ghosts(s); // warm up
+  const qf::Halo five_point{1, false}; // what the 5-point stencil reads
+  t.fill_ghosts(s, five_point);          // warm up
   kernel();
   for (int r = 0; r < repeat; ++r) {
     const auto t0 = Clock::now();
-    t.fill_ghosts(s);
+    t.fill_ghosts(s, five_point);
     fill.push_back(seconds_since(t0));
     kernel();
     sweep.push_back(seconds_since(t0));

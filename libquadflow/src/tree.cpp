@@ -204,67 +204,68 @@ void Tree::prolong_block(Scalar f, std::int32_t b) { prolong_ghosts(cells_[f.id]
 
 // ---- ghost filling -----------------------------------------------------------------------
 
-void Tree::fill_block_ghosts(Scalar f, std::int32_t b) {
+void Tree::fill_block_ghosts(Scalar f, std::int32_t b, Halo halo) {
   auto& cf = cells_[f.id];
   double* a = cells(f, b);
-  const int B = B_;
+  const int B = B_, d = halo.depth;
   const auto P = P_;
   const std::int32_t* nb = topo_.neighbours(b);
-  bool prolong = false;
-  // faces: two rows (south, north) or two columns (west, east) from the neighbour's edge
+  // faces: d rows (south, north) or d columns (west, east) from the neighbour's edge
   if (nb[south] >= 0) {
     const double* s = cells(f, nb[south]) + B * P;
-    for (int j = -G; j < 0; ++j)
+    for (int j = -d; j < 0; ++j)
       for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
   }
   if (nb[north] >= 0) {
     const double* s = cells(f, nb[north]) - B * P;
-    for (int j = B; j < B + G; ++j)
+    for (int j = B; j < B + d; ++j)
       for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
   }
   if (nb[west] >= 0) {
     const double* s = cells(f, nb[west]) + B;
-    for (int j = 0; j < B; ++j) a[j * P - 2] = s[j * P - 2], a[j * P - 1] = s[j * P - 1];
+    for (int j = 0; j < B; ++j)
+      for (int i = -d; i < 0; ++i) a[i + j * P] = s[i + j * P];
   }
   if (nb[east] >= 0) {
     const double* s = cells(f, nb[east]) - B;
-    for (int j = 0; j < B; ++j) a[j * P + B] = s[j * P + B], a[j * P + B + 1] = s[j * P + B + 1];
+    for (int j = 0; j < B; ++j)
+      for (int i = B; i < B + d; ++i) a[i + j * P] = s[i + j * P];
   }
-  // corners: 2 x 2 cells from the diagonal neighbour
-  for (int d : {0, 2, 6, 8}) {
-    if (nb[d] < 0) continue;
-    const int ox = d % 3 - 1, oy = d / 3 - 1;
-    const int i0 = ox < 0 ? -G : B, j0 = oy < 0 ? -G : B;
-    const double* s = cells(f, nb[d]) - ox * B - oy * B * P;
-    for (int j = j0; j < j0 + G; ++j)
-      for (int i = i0; i < i0 + G; ++i) a[i + j * P] = s[i + j * P];
-  }
-  for (int d = 0; d < Topo::neighbourhood; ++d) prolong |= nb[d] == Topo::missing;
-  // regions whose neighbour is coarser: prolonged from the parent's ring
-  if (prolong) {
-    const int lo[3] = {-G, 0, B}, hi[3] = {0, B, B + G};
-    for (int d = 0; d < Topo::neighbourhood; ++d) {
-      if (nb[d] != Topo::missing) continue;
-      const int ox = d % 3, oy = d / 3;
-      prolong_ghosts(cf, b, lo[ox], hi[ox], lo[oy], hi[oy]);
+  // corners: d x d cells from the diagonal neighbour
+  if (halo.corners)
+    for (int c : {0, 2, 6, 8}) {
+      if (nb[c] < 0) continue;
+      const int ox = c % 3 - 1, oy = c / 3 - 1;
+      const int i0 = ox < 0 ? -d : B, j0 = oy < 0 ? -d : B;
+      const double* s = cells(f, nb[c]) - ox * B - oy * B * P;
+      for (int j = j0; j < j0 + d; ++j)
+        for (int i = i0; i < i0 + d; ++i) a[i + j * P] = s[i + j * P];
     }
+  // regions whose neighbour is coarser: prolonged from the parent's ring
+  const int lo[3] = {-d, 0, B}, hi[3] = {0, B, B + d};
+  for (int c = 0; c < Topo::neighbourhood; ++c) {
+    if (nb[c] != Topo::missing) continue;
+    const int ox = c % 3, oy = c / 3;
+    if (ox != 1 && oy != 1 && !halo.corners) continue;
+    prolong_ghosts(cf, b, lo[ox], hi[ox], lo[oy], hi[oy]);
   }
-  boundary_ghosts(cf, a, b);
+  boundary_ghosts(cf, a, b, halo);
 }
 
-void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const {
+void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo halo) const {
   const bool w = topo_.neighbour(b, west) == Topo::outside, e = topo_.neighbour(b, east) == Topo::outside;
   const bool s = topo_.neighbour(b, south) == Topo::outside, n = topo_.neighbour(b, north) == Topo::outside;
   if (!(w || e || s || n)) return;
+  const int d = halo.depth, corner = halo.corners ? d : 0;
   const double hb = h(b);
   const double xl = domain_.x0, xr = domain_.x0 + domain_.width();
   const double yb = domain_.y0, yt = domain_.y0 + domain_.height();
   if (w || e) {
-    const int j0 = s ? 0 : -G, j1 = n ? B_ : B_ + G;
+    const int j0 = s ? 0 : -corner, j1 = n ? B_ : B_ + corner;
     for (int j = j0; j < j1; ++j) {
       const double yc = y(b, j), t0 = yc - 0.5 * hb, t1 = yc + 0.5 * hb;
       double* row = a + j * P_;
-      for (int k = 1; k <= G; ++k) {
+      for (int k = 1; k <= d; ++k) {
         const double delta = (k - 0.5) * hb;
         if (w)
           row[-k] = cf.bc[0].ghost(t0, t1, row[k - 1], delta, [&](double t) { return std::pair{xl, t}; });
@@ -275,9 +276,9 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const
     }
   }
   if (s || n) {
-    for (int i = -G; i < B_ + G; ++i) {
+    for (int i = -corner; i < B_ + corner; ++i) {
       const double xc = x(b, i), t0 = xc - 0.5 * hb, t1 = xc + 0.5 * hb;
-      for (int k = 1; k <= G; ++k) {
+      for (int k = 1; k <= d; ++k) {
         const double delta = (k - 0.5) * hb;
         if (s)
           a[i - k * P_] = cf.bc[2].ghost(t0, t1, a[i + (k - 1) * P_], delta,
@@ -294,23 +295,31 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const
 // cells and reads its children's; its ring fill writes only its ring and reads same-level
 // interiors and its parent's ring, finished one level up. No reduction, so the bits do not
 // depend on the thread count.
-void Tree::fill_ghosts(Scalar f) {
+void Tree::fill_ghosts(Scalar f, Halo halo) {
+  if (halo.depth < 1 || halo.depth > G)
+    throw std::invalid_argument("Tree::fill_ghosts: halo depth " + std::to_string(halo.depth) + " not in [1, 2]");
   for (std::size_t l = 0; l + 1 < restrict_levels_.size(); ++l) {
-    const auto b0 = static_cast<std::int64_t>(restrict_levels_[l]), b1 = static_cast<std::int64_t>(restrict_levels_[l + 1]);
+    const auto b0 = static_cast<std::int64_t>(restrict_levels_[l]);
+    const auto b1 = static_cast<std::int64_t>(restrict_levels_[l + 1]);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
     for (std::int64_t n = b0; n < b1; ++n) restrict_block(f, restrict_order_[n]);
   }
+  // refined blocks of the fill set are prolonged from: their corners are always read
+  const Halo inner{halo.depth, true};
   for (std::size_t l = 0; l + 1 < fill_levels_.size(); ++l) {
     const auto b0 = static_cast<std::int64_t>(fill_levels_[l]), b1 = static_cast<std::int64_t>(fill_levels_[l + 1]);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int64_t n = b0; n < b1; ++n) fill_block_ghosts(f, fill_order_[n]);
+    for (std::int64_t n = b0; n < b1; ++n) {
+      const auto b = fill_order_[n];
+      fill_block_ghosts(f, b, topo_.is_leaf(b) ? halo : inner);
+    }
   }
 }
 
-void Tree::fill_ghosts_level(Scalar f, int k) {
+void Tree::fill_ghosts_level(Scalar f, int k, Halo halo) {
   const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-  for (std::int32_t b = b0; b < b1; ++b) fill_block_ghosts(f, b);
+  for (std::int32_t b = b0; b < b1; ++b) fill_block_ghosts(f, b, halo);
 }
 
 // ---- faces -------------------------------------------------------------------------------

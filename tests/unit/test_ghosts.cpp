@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace {
 
@@ -25,18 +27,21 @@ void refine_circle(qf::Tree& t, double cx, double cy, double r, int times) {
     });
 }
 
-/// every ghost of every leaf equals f at its centre
+/// every ghost of every leaf within the halo equals f at its centre
 template <class F>
-void expect_ghosts_exact(const qf::Tree& t, qf::Scalar s, F&& f, double tol) {
-  const int B = t.block_size(), G = qf::Tree::G;
+void expect_ghosts_exact(const qf::Tree& t, qf::Scalar s, F&& f, double tol, qf::Halo halo = {}) {
+  const int B = t.block_size(), G = halo.depth;
   int checked = 0;
   double worst = 0.0;
   for (const auto b : t.leaves())
     for (int j = -G; j < B + G; ++j)
       for (int i = -G; i < B + G; ++i) {
         if (i >= 0 && i < B && j >= 0 && j < B) continue;
+        const bool corner = (i < 0 || i >= B) && (j < 0 || j >= B);
+        if (corner && !halo.corners) continue;
         const double err = std::abs(t.at(s, b, i, j) - f(t.x(b, i), t.y(b, j)));
-        worst = std::max(worst, err);
+        worst = std::isnan(err) ? err : std::max(worst, err); // a NaN must not hide
+        if (std::isnan(worst)) break;
         ++checked;
       }
   EXPECT_LT(worst, tol) << "over " << checked << " ghosts";
@@ -145,4 +150,30 @@ TEST(Ghosts, SegmentStraddlingACoarseFaceTakesTheLengthWeightedMean) {
   EXPECT_NEAR(t.at(s, 0, 1, -1), (0.05 * 5.0 + 0.2 * 1.0) / 0.25, 1e-14);
   EXPECT_EQ(t.at(s, 0, 2, -1), 1.0);
   EXPECT_EQ(t.at(s, 0, 3, -1), 1.0);
+}
+
+TEST(Ghosts, PartialHalosFillExactlyWhatTheyPromise) {
+  // NaN everywhere outside leaf interiors first: a fill that read an unfilled value would
+  // leave a NaN in what it promises
+  for (const qf::Halo halo : {qf::Halo{1, false}, qf::Halo{2, false}, qf::Halo{1, true}, qf::Halo{2, true}}) {
+    qf::Tree t(qf::Domain{-0.3, 0.2, 1.0, 2, 1}, {8, 7});
+    refine_circle(t, 0.6, 0.7, 0.3, 4);
+    auto f = [](double x, double y) { return 1.0 + 2.0 * x - 3.0 * y; };
+    auto s = t.add_scalar("f");
+    std::fill(t.data(s).begin(), t.data(s).end(), std::nan(""));
+    for (const auto b : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+    t.set_bc(s, Side::left, qf::dirichlet(f));
+    t.set_bc(s, Side::right, qf::neumann(2.0));
+    t.set_bc(s, Side::top, qf::neumann(-3.0));
+    t.set_bc(s, Side::bottom, qf::dirichlet(f));
+    t.set_bc(s, Side::bottom, 0.1, 0.7 + 3e-3, qf::neumann(3.0));
+    t.fill_ghosts(s, halo);
+    SCOPED_TRACE("depth " + std::to_string(halo.depth) + (halo.corners ? " with corners" : " faces only"));
+    expect_ghosts_exact(t, s, f, 1e-12, halo);
+  }
+  qf::Tree t(qf::Domain{}, {8, 8});
+  auto s = t.add_scalar("s");
+  EXPECT_THROW(t.fill_ghosts(s, qf::Halo{3, true}), std::invalid_argument);
 }

@@ -76,6 +76,15 @@ struct FaceVector {
 
 using Array = std::vector<double, AlignedAllocator<double>>;
 
+/// Which ghosts a kernel reads: `depth` layers (1 or 2) across the faces, and whether the
+/// corner regions too. A 5-point operator needs {1, false}, upwind advection {2, false},
+/// VOF normals and cross derivatives the whole ring (the default). Filling only what is
+/// read is most of the saving on a ghost fill (32 values per 8 x 8 block instead of 80).
+struct Halo {
+  int depth = 2;
+  bool corners = true;
+};
+
 /// What an adaptation did.
 struct AdaptStats {
   std::int64_t refined = 0;   ///< blocks created
@@ -177,15 +186,15 @@ public:
   /// Give every leaf block's ghost ring its values, restricting and prolonging only what
   /// those values depend on: refined blocks then hold their children's restriction only
   /// where a leaf's ring reads them (restrict_all gives them all of it).
-  void fill_ghosts(Scalar f);
-  void fill_ghosts(std::span<const Scalar> fs) {
-    for (auto f : fs) fill_ghosts(f);
+  void fill_ghosts(Scalar f, Halo halo = {});
+  void fill_ghosts(std::span<const Scalar> fs, Halo halo = {}) {
+    for (auto f : fs) fill_ghosts(f, halo);
   }
   /// Fill the ghost rings of every block of tree level k, assuming the blocks of level k
   /// and the rings of level k - 1 hold their values (the multigrid's per-level fill).
-  void fill_ghosts_level(Scalar f, int k);
+  void fill_ghosts_level(Scalar f, int k, Halo halo = {});
   /// Fill the ghost ring of block b (its neighbours' values and its parent's ring ready).
-  void fill_block_ghosts(Scalar f, std::int32_t b);
+  void fill_block_ghosts(Scalar f, std::int32_t b, Halo halo = {});
   /// Make every leaf's copy of a shared face equal to the owner's (a coarse face takes the
   /// mean of the fine faces on it), and restrict faces to refined blocks.
   void sync_faces(FaceVector f);
@@ -219,7 +228,7 @@ private:
   void prolong_block(Scalar f, std::int32_t b);
   void prolong_block_faces(FaceVector f, std::int32_t b);
   void restrict_block(Scalar f, std::int32_t b);
-  void boundary_ghosts(const CellField& cf, double* a, std::int32_t b) const;
+  void boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo halo) const;
   void prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0, int y1);
 
   Domain domain_;
