@@ -39,13 +39,16 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 struct Result {
   std::string name;
   int block_size;
   std::int64_t leaves, blocks;
-  double bytes_per_leaf, adapt_ns_per_leaf, build_ns_per_leaf, laplacian_ns_per_leaf, fill_ns_per_leaf, checksum;
+  double bytes_per_leaf, adapt_ns_per_leaf, build_ns_per_leaf, laplacian_ns_per_leaf, fill_ns_per_leaf,
+      checksum;
 };
 
 /// 5-point Laplacian of a into out on leaf block b (ghosts of a filled)
@@ -105,7 +108,8 @@ Result run(const std::string& name, int B, int repeat) {
       cx += std::ldexp(1.0, -max_level);
       decide(true);
     } else {
-      decisions.assign(static_cast<std::size_t>(t.blocks()), n % 2 ? qf::Decision::refine : qf::Decision::coarsen);
+      decisions.assign(static_cast<std::size_t>(t.blocks()),
+                       n % 2 ? qf::Decision::refine : qf::Decision::coarsen);
     }
     adapted_cells += static_cast<double>(t.leaf_cells());
     const auto t0 = Clock::now();
@@ -115,7 +119,8 @@ Result run(const std::string& name, int B, int repeat) {
   const auto P = t.stride();
   for (const auto b : t.leaves())
     for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) t.cells(s, b)[i + j * P] = std::sin(6.0 * t.x(b, i)) * std::cos(5.0 * t.y(b, j));
+      for (int i = 0; i < B; ++i)
+        t.cells(s, b)[i + j * P] = std::sin(6.0 * t.x(b, i)) * std::cos(5.0 * t.y(b, j));
   for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top})
     t.set_bc(s, side, qf::dirichlet(0.0));
   auto lap = t.add_scalar("laplacian"); // not counted in the bytes: the kernel's output
@@ -125,7 +130,7 @@ Result run(const std::string& name, int B, int repeat) {
     for (const auto b : t.leaves()) laplacian(t, s, lap, b);
   };
   const qf::Halo five_point{1, false}; // what the 5-point stencil reads
-  t.fill_ghosts(s, five_point);          // warm up
+  t.fill_ghosts(s, five_point);        // warm up
   kernel();
   for (int r = 0; r < repeat; ++r) {
     const auto t0 = Clock::now();
@@ -193,7 +198,9 @@ int main(int argc, char** argv) {
         return 1;
       }
     } else {
-      std::fprintf(stderr, "bench_tree: unknown argument '%s' (allowed: --json FILE, --repeat N, --quick, --block-size B, --case NAME)\n",
+      std::fprintf(stderr,
+                   "bench_tree: unknown argument '%s' (allowed: --json FILE, --repeat N, --quick, "
+                   "--block-size B, --case NAME)\n",
                    arg.c_str());
       return 1;
     }
@@ -217,7 +224,9 @@ int main(int argc, char** argv) {
 
   if (!json_path.empty()) {
     nlohmann::json j;
-    j["machine"] = {{"cpu", cpu_model()}, {"threads", 1}, {"compiler", __VERSION__},
+    j["machine"] = {{"cpu", cpu_model()},
+                    {"threads", 1},
+                    {"compiler", __VERSION__},
 #ifdef NDEBUG
                     {"build", "release"}
 #else

@@ -14,7 +14,7 @@ constexpr std::size_t alignment(std::size_t bytes) { return bytes >= 2 * huge ? 
 
 void* allocate_field_storage(std::size_t bytes) {
   const std::size_t align = alignment(bytes);
-  void* p = ::operator new(bytes, std::align_val_t{align});
+  void* p = ::operator new (bytes, std::align_val_t{align});
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
   if (align == huge) madvise(p, bytes, MADV_HUGEPAGE); // advice only: failure is harmless
 #endif
@@ -22,7 +22,7 @@ void* allocate_field_storage(std::size_t bytes) {
 }
 
 void free_field_storage(void* p, std::size_t bytes) noexcept {
-  ::operator delete(p, std::align_val_t{alignment(bytes)});
+  ::operator delete (p, std::align_val_t{alignment(bytes)});
 }
 
 } // namespace qf

@@ -18,15 +18,14 @@ Tree::Tree(const Domain& domain, TreeOptions options) : domain_(domain), options
   if (B_ < 4 || B_ > 64 || (B_ & (B_ - 1)) != 0)
     throw std::invalid_argument("Tree: block_size " + std::to_string(B_) +
                                 " is not a power of two in [4, 64]");
-  if (domain.nx < 1 || domain.ny < 1)
-    throw std::invalid_argument("Tree: root box counts must be >= 1");
+  if (domain.nx < 1 || domain.ny < 1) throw std::invalid_argument("Tree: root box counts must be >= 1");
   if (!(domain.box > 0.0)) throw std::invalid_argument("Tree: box size must be > 0");
   log2B_ = 0;
   while ((1 << log2B_) < B_) ++log2B_;
   if (options.max_level < log2B_ || options.max_level - log2B_ > 24)
     throw std::invalid_argument("Tree: max_level " + std::to_string(options.max_level) +
-                                " must be in [log2(block_size) = " + std::to_string(log2B_) +
-                                ", " + std::to_string(log2B_ + 24) + "]");
+                                " must be in [log2(block_size) = " + std::to_string(log2B_) + ", " +
+                                std::to_string(log2B_ + 24) + "]");
   P_ = B_ + 2 * G;
   S_ = static_cast<std::size_t>(P_ * P_);
   F_ = static_cast<std::size_t>(2 * B_ * (B_ + 1));
@@ -270,8 +269,9 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
         if (w)
           row[-k] = cf.bc[0].ghost(t0, t1, row[k - 1], delta, [&](double t) { return std::pair{xl, t}; });
         if (e)
-          row[B_ - 1 + k] =
-              cf.bc[1].ghost(t0, t1, row[B_ - k], delta, [&](double t) { return std::pair{xr, t}; });
+          row[B_ - 1 + k] = cf.bc[1].ghost(t0, t1, row[B_ - k], delta, [&](double t) {
+            return std::pair{xr, t};
+          });
       }
     }
   }
@@ -281,11 +281,13 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
       for (int k = 1; k <= d; ++k) {
         const double delta = (k - 0.5) * hb;
         if (s)
-          a[i - k * P_] = cf.bc[2].ghost(t0, t1, a[i + (k - 1) * P_], delta,
-                                         [&](double t) { return std::pair{t, yb}; });
+          a[i - k * P_] = cf.bc[2].ghost(t0, t1, a[i + (k - 1) * P_], delta, [&](double t) {
+            return std::pair{t, yb};
+          });
         if (n)
-          a[i + (B_ - 1 + k) * P_] = cf.bc[3].ghost(t0, t1, a[i + (B_ - k) * P_], delta,
-                                                    [&](double t) { return std::pair{t, yt}; });
+          a[i + (B_ - 1 + k) * P_] = cf.bc[3].ghost(t0, t1, a[i + (B_ - k) * P_], delta, [&](double t) {
+            return std::pair{t, yt};
+          });
       }
     }
   }
@@ -297,7 +299,8 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
 // depend on the thread count.
 void Tree::fill_ghosts(Scalar f, Halo halo) {
   if (halo.depth < 1 || halo.depth > G)
-    throw std::invalid_argument("Tree::fill_ghosts: halo depth " + std::to_string(halo.depth) + " not in [1, 2]");
+    throw std::invalid_argument("Tree::fill_ghosts: halo depth " + std::to_string(halo.depth) +
+                                " not in [1, 2]");
   for (std::size_t l = 0; l + 1 < restrict_levels_.size(); ++l) {
     const auto b0 = static_cast<std::int64_t>(restrict_levels_[l]);
     const auto b1 = static_cast<std::int64_t>(restrict_levels_[l + 1]);
@@ -307,7 +310,8 @@ void Tree::fill_ghosts(Scalar f, Halo halo) {
   // refined blocks of the fill set are prolonged from: their corners are always read
   const Halo inner{halo.depth, true};
   for (std::size_t l = 0; l + 1 < fill_levels_.size(); ++l) {
-    const auto b0 = static_cast<std::int64_t>(fill_levels_[l]), b1 = static_cast<std::int64_t>(fill_levels_[l + 1]);
+    const auto b0 = static_cast<std::int64_t>(fill_levels_[l]),
+               b1 = static_cast<std::int64_t>(fill_levels_[l + 1]);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
     for (std::int64_t n = b0; n < b1; ++n) {
       const auto b = fill_order_[n];
@@ -406,8 +410,8 @@ void Tree::prolong_block_faces(FaceVector f, std::int32_t b) {
     const int gy = j + oy;
     for (int i = 0; i < B; ++i) {
       const int ci = (i + ox) >> 1;
-      fy[i + j * B] = (gy & 1) ? 0.5 * (py[ci + (gy >> 1) * B] + py[ci + ((gy >> 1) + 1) * B])
-                               : py[ci + (gy >> 1) * B];
+      fy[i + j * B] =
+          (gy & 1) ? 0.5 * (py[ci + (gy >> 1) * B] + py[ci + ((gy >> 1) + 1) * B]) : py[ci + (gy >> 1) * B];
     }
   }
 }
@@ -432,9 +436,12 @@ AdaptStats Tree::adapt(std::span<const Decision> per_block) {
   // blocks kept, created and removed (both key lists are in storage order)
   std::int64_t common = 0;
   for (std::size_t a = 0, c = 0; a < keys.size() && c < old_keys.size();) {
-    if (keys[a] == old_keys[c]) ++common, ++a, ++c;
-    else if (storage_less<2>(keys[a], old_keys[c])) ++a;
-    else ++c;
+    if (keys[a] == old_keys[c])
+      ++common, ++a, ++c;
+    else if (storage_less<2>(keys[a], old_keys[c]))
+      ++a;
+    else
+      ++c;
   }
   st.refined = static_cast<std::int64_t>(keys.size()) - common;
   st.coarsened = static_cast<std::int64_t>(old_keys.size()) - common;
@@ -463,7 +470,8 @@ void Tree::rebuild(std::vector<Key<2>> keys) {
     for (std::size_t b = 0; b < n; ++b) {
       double* dst = out.data() + b * per_block;
       if (from[b] >= 0)
-        std::memcpy(dst, data.data() + static_cast<std::size_t>(from[b]) * per_block, per_block * sizeof(double));
+        std::memcpy(dst, data.data() + static_cast<std::size_t>(from[b]) * per_block,
+                    per_block * sizeof(double));
       else
         std::memset(dst, 0, per_block * sizeof(double));
     }

@@ -23,7 +23,7 @@ void refine_circle(qf::Tree& t, double cx, double cy, double r, int times) {
       const double d = std::hypot(t.x(b, i) - cx, t.y(b, j) - cy) - r;
       const bool corner = t.x(b, i) < 0.1 && t.y(b, j) < 0.1;
       return (std::abs(d) < 2 * t.h(b) || corner) && t.level(b) < t.max_level() ? Decision::refine
-                                                                                 : Decision::keep;
+                                                                                : Decision::keep;
     });
 }
 

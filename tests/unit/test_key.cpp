@@ -17,10 +17,12 @@ TEST(Key, MortonInterleavesBits) {
 TEST(Key, MortonRoundTripsRandomKeys2D3D) {
   std::mt19937 rng(7);
   for (int n = 0; n < 10000; ++n) {
-    Key<2> k{20, {static_cast<std::int32_t>(rng() % (1u << 30)), static_cast<std::int32_t>(rng() % (1u << 30))}};
+    Key<2> k{20,
+             {static_cast<std::int32_t>(rng() % (1u << 30)), static_cast<std::int32_t>(rng() % (1u << 30))}};
     EXPECT_EQ(qf::key_from_morton<2>(20, k.morton()), k);
-    Key<3> q{12, {static_cast<std::int32_t>(rng() % (1u << 20)), static_cast<std::int32_t>(rng() % (1u << 20)),
-                  static_cast<std::int32_t>(rng() % (1u << 20))}};
+    Key<3> q{12,
+             {static_cast<std::int32_t>(rng() % (1u << 20)), static_cast<std::int32_t>(rng() % (1u << 20)),
+              static_cast<std::int32_t>(rng() % (1u << 20))}};
     EXPECT_EQ(qf::key_from_morton<3>(12, q.morton()), q);
   }
 }
@@ -32,6 +34,6 @@ TEST(Key, ParentChildAndZOrder) {
     EXPECT_EQ(k.parent(), p);
     EXPECT_EQ(k.child_index(), c);
     EXPECT_EQ(k.morton(), p.morton() * 4 + static_cast<std::uint64_t>(c)); // siblings consecutive
-    EXPECT_LT(p.zorder(10), k.zorder(10) + 1);                              // parent not after child
+    EXPECT_LT(p.zorder(10), k.zorder(10) + 1);                             // parent not after child
   }
 }

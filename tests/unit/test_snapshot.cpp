@@ -31,20 +31,20 @@ namespace {
 class TempDir {
 public:
   TempDir() {
-    const auto *info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     std::random_device rd;
     path_ = fs::temp_directory_path() / ("quadflow_snapshot_" + std::string(info->name()) + "_" +
                                          std::to_string(::getpid()) + "_" + std::to_string(rd()));
     fs::create_directories(path_);
   }
-  TempDir(const TempDir &) = delete;
-  TempDir &operator=(const TempDir &) = delete;
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
   ~TempDir() {
     std::error_code ec;
     fs::remove_all(path_, ec);
   }
-  std::string file(const std::string &name) const { return (path_ / name).string(); }
-  const fs::path &path() const { return path_; }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  const fs::path& path() const { return path_; }
 
 private:
   fs::path path_;
@@ -52,14 +52,13 @@ private:
 
 /// Finite doubles with arbitrary bits (sign, subnormals, -0 included): any conversion on
 /// the way through the file would change some of them.
-double finite_bits(std::uint64_t &s) {
+double finite_bits(std::uint64_t& s) {
   s += 0x9E3779B97F4A7C15ull; // splitmix64
   std::uint64_t z = s;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   z ^= z >> 31;
-  if (((z >> 52) & 0x7FF) == 0x7FF)
-    z &= ~(1ull << 62); // no Inf or NaN
+  if (((z >> 52) & 0x7FF) == 0x7FF) z &= ~(1ull << 62); // no Inf or NaN
   double d;
   std::memcpy(&d, &z, sizeof d);
   return d;
@@ -82,24 +81,22 @@ qf::Tree make_tree() {
 }
 
 /// Fields of every kind, every double of every block (ghosts included) set.
-void add_fields(qf::Tree &tree) {
+void add_fields(qf::Tree& tree) {
   const auto phi = tree.add_scalar("phi");
   const auto u = tree.add_vector("u", qf::intergrid_injection());
   const auto flux = tree.add_face_vector("flux");
-  auto &a = tree.data(phi);
+  auto& a = tree.data(phi);
   for (std::size_t k = 0; k < a.size(); ++k)
     a[k] = std::sin(0.7071067811865476 * double(k) + 0.1) * std::cos(1.4142135623730951 * double(k));
   std::uint64_t s = 12345;
-  for (auto &v : tree.data(u.x))
-    v = finite_bits(s);
-  auto &uy = tree.data(u.y);
-  for (std::size_t k = 0; k < uy.size(); ++k)
-    uy[k] = std::exp(-1e-3 * double(k)) * 2.718281828459045;
+  for (auto& v : tree.data(u.x)) v = finite_bits(s);
+  auto& uy = tree.data(u.y);
+  for (std::size_t k = 0; k < uy.size(); ++k) uy[k] = std::exp(-1e-3 * double(k)) * 2.718281828459045;
   uy[0] = -0.0;
   uy[1] = std::numeric_limits<double>::denorm_min();
   uy[2] = std::numeric_limits<double>::max();
   uy[3] = -std::numeric_limits<double>::min();
-  auto &f = tree.data(flux);
+  auto& f = tree.data(flux);
   for (std::size_t k = 0; k < f.size(); ++k)
     f[k] = 3.141592653589793 + 1e-3 * std::cos(1.7320508075688772 * double(k));
 }
@@ -116,11 +113,11 @@ qf::State make_state() {
   return st;
 }
 
-bool bitwise_equal(const qf::Array &a, const qf::Array &b) {
+bool bitwise_equal(const qf::Array& a, const qf::Array& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
-void expect_same_tree(const qf::Tree &a, const qf::Tree &b) {
+void expect_same_tree(const qf::Tree& a, const qf::Tree& b) {
   EXPECT_EQ(a.domain().x0, b.domain().x0);
   EXPECT_EQ(a.domain().y0, b.domain().y0);
   EXPECT_EQ(a.domain().box, b.domain().box);
@@ -152,10 +149,10 @@ void expect_same_tree(const qf::Tree &a, const qf::Tree &b) {
   }
 }
 
-std::string message_of(const std::function<void()> &f) {
+std::string message_of(const std::function<void()>& f) {
   try {
     f();
-  } catch (const std::runtime_error &e) {
+  } catch (const std::runtime_error& e) {
     return e.what();
   } catch (...) {
     return "<not a runtime_error>";
@@ -171,17 +168,15 @@ struct Element {
   std::vector<Element> children;
   std::string text;
 
-  std::vector<const Element *> all(const std::string &n) const {
-    std::vector<const Element *> out;
-    for (const auto &c : children)
-      if (c.name == n)
-        out.push_back(&c);
+  std::vector<const Element*> all(const std::string& n) const {
+    std::vector<const Element*> out;
+    for (const auto& c : children)
+      if (c.name == n) out.push_back(&c);
     return out;
   }
-  const Element &one(const std::string &n) const {
+  const Element& one(const std::string& n) const {
     const auto v = all(n);
-    if (v.size() != 1)
-      throw std::runtime_error("expected one <" + n + "> in <" + name + ">");
+    if (v.size() != 1) throw std::runtime_error("expected one <" + n + "> in <" + name + ">");
     return *v[0];
   }
 };
@@ -194,24 +189,21 @@ public:
     skip_prolog();
     Element root = element();
     skip_misc();
-    if (p_ != s_.size())
-      fail("content after the root element");
+    if (p_ != s_.size()) fail("content after the root element");
     return root;
   }
 
 private:
-  [[noreturn]] void fail(const std::string &what) const {
+  [[noreturn]] void fail(const std::string& what) const {
     throw std::runtime_error("XML: " + what + " at offset " + std::to_string(p_));
   }
-  bool starts(const char *t) const { return s_.compare(p_, std::strlen(t), t) == 0; }
+  bool starts(const char* t) const { return s_.compare(p_, std::strlen(t), t) == 0; }
   void space() {
-    while (p_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[p_])))
-      ++p_;
+    while (p_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[p_]))) ++p_;
   }
-  void skip_past(const char *t) {
+  void skip_past(const char* t) {
     const auto e = s_.find(t, p_);
-    if (e == std::string::npos)
-      fail(std::string("missing '") + t + "'");
+    if (e == std::string::npos) fail(std::string("missing '") + t + "'");
     p_ = e + std::strlen(t);
   }
   void skip_misc() {
@@ -229,14 +221,11 @@ private:
     skip_misc();
     if (starts("<!DOCTYPE")) {
       const auto b = s_.find_first_of("[>", p_);
-      if (b == std::string::npos)
-        fail("unterminated DOCTYPE");
+      if (b == std::string::npos) fail("unterminated DOCTYPE");
       p_ = b;
-      if (s_[p_] == '[')
-        skip_past("]");
+      if (s_[p_] == '[') skip_past("]");
       space();
-      if (!starts(">"))
-        fail("unterminated DOCTYPE");
+      if (!starts(">")) fail("unterminated DOCTYPE");
       ++p_;
     }
     skip_misc();
@@ -246,35 +235,30 @@ private:
     while (p_ < s_.size() && (std::isalnum(static_cast<unsigned char>(s_[p_])) || s_[p_] == '_' ||
                               s_[p_] == '-' || s_[p_] == '.' || s_[p_] == ':'))
       ++p_;
-    if (p_ == b)
-      fail("expected a name");
+    if (p_ == b) fail("expected a name");
     return s_.substr(b, p_ - b);
   }
-  std::string decode(const std::string &t) const {
+  std::string decode(const std::string& t) const {
     static const std::map<std::string, char> entities{
         {"amp", '&'}, {"lt", '<'}, {"gt", '>'}, {"quot", '"'}, {"apos", '\''}};
     std::string out;
     for (std::size_t i = 0; i < t.size(); ++i) {
-      if (t[i] == '<')
-        throw std::runtime_error("XML: '<' in text");
+      if (t[i] == '<') throw std::runtime_error("XML: '<' in text");
       if (t[i] != '&') {
         out += t[i];
         continue;
       }
       const auto e = t.find(';', i);
-      if (e == std::string::npos)
-        throw std::runtime_error("XML: unterminated entity");
+      if (e == std::string::npos) throw std::runtime_error("XML: unterminated entity");
       const auto it = entities.find(t.substr(i + 1, e - i - 1));
-      if (it == entities.end())
-        throw std::runtime_error("XML: unknown entity");
+      if (it == entities.end()) throw std::runtime_error("XML: unknown entity");
       out += it->second;
       i = e;
     }
     return out;
   }
   Element element() {
-    if (!starts("<"))
-      fail("expected '<'");
+    if (!starts("<")) fail("expected '<'");
     ++p_;
     Element e;
     e.name = name();
@@ -290,34 +274,27 @@ private:
       }
       const std::string a = name();
       space();
-      if (!starts("="))
-        fail("expected '=' after attribute " + a);
+      if (!starts("=")) fail("expected '=' after attribute " + a);
       ++p_;
       space();
-      if (!starts("\""))
-        fail("expected '\"'");
+      if (!starts("\"")) fail("expected '\"'");
       const auto end = s_.find('"', ++p_);
-      if (end == std::string::npos)
-        fail("unterminated attribute");
-      if (!e.attributes.emplace(a, decode(s_.substr(p_, end - p_))).second)
-        fail("duplicate attribute " + a);
+      if (end == std::string::npos) fail("unterminated attribute");
+      if (!e.attributes.emplace(a, decode(s_.substr(p_, end - p_))).second) fail("duplicate attribute " + a);
       p_ = end + 1;
     }
     for (;;) {
       const auto lt = s_.find('<', p_);
-      if (lt == std::string::npos)
-        fail("unterminated <" + e.name + ">");
+      if (lt == std::string::npos) fail("unterminated <" + e.name + ">");
       e.text += decode(s_.substr(p_, lt - p_));
       p_ = lt;
       if (starts("<!--")) {
         skip_past("-->");
       } else if (starts("</")) {
         p_ += 2;
-        if (name() != e.name)
-          fail("mismatched end tag of <" + e.name + ">");
+        if (name() != e.name) fail("mismatched end tag of <" + e.name + ">");
         space();
-        if (!starts(">"))
-          fail("expected '>'");
+        if (!starts(">")) fail("expected '>'");
         ++p_;
         return e;
       } else {
@@ -330,30 +307,27 @@ private:
   std::size_t p_ = 0;
 };
 
-std::string trim(const std::string &s) {
+std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos)
-    return {};
+  if (b == std::string::npos) return {};
   return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
 }
 
-std::vector<hsize_t> parse_dims(const std::string &s) {
+std::vector<hsize_t> parse_dims(const std::string& s) {
   std::istringstream in(s);
   std::vector<hsize_t> d;
-  for (hsize_t x; in >> x;)
-    d.push_back(x);
+  for (hsize_t x; in >> x;) d.push_back(x);
   return d;
 }
 
 /// An open HDF5 file, closed on every path out of a test.
 class H5File {
 public:
-  H5File(const std::string &path, unsigned flags) : id_(H5Fopen(path.c_str(), flags, H5P_DEFAULT)) {}
-  H5File(const H5File &) = delete;
-  H5File &operator=(const H5File &) = delete;
+  H5File(const std::string& path, unsigned flags) : id_(H5Fopen(path.c_str(), flags, H5P_DEFAULT)) {}
+  H5File(const H5File&) = delete;
+  H5File& operator=(const H5File&) = delete;
   ~H5File() {
-    if (id_ >= 0)
-      H5Fclose(id_);
+    if (id_ >= 0) H5Fclose(id_);
   }
   hid_t get() const { return id_; }
 
@@ -362,16 +336,13 @@ private:
 };
 
 /// Dimensions of dataset `path` in `file` (empty if it does not exist).
-std::vector<hsize_t> dataset_dims(hid_t file, const std::string &path) {
+std::vector<hsize_t> dataset_dims(hid_t file, const std::string& path) {
   // H5Lexists needs every intermediate group to exist
   for (auto slash = path.find('/', 1); slash != std::string::npos; slash = path.find('/', slash + 1))
-    if (H5Lexists(file, path.substr(0, slash).c_str(), H5P_DEFAULT) <= 0)
-      return {};
-  if (H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0)
-    return {};
+    if (H5Lexists(file, path.substr(0, slash).c_str(), H5P_DEFAULT) <= 0) return {};
+  if (H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0) return {};
   const hid_t ds = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
-  if (ds < 0)
-    return {};
+  if (ds < 0) return {};
   const hid_t sp = H5Dget_space(ds);
   std::vector<hsize_t> d(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)));
   H5Sget_simple_extent_dims(sp, d.data(), nullptr);
@@ -380,10 +351,9 @@ std::vector<hsize_t> dataset_dims(hid_t file, const std::string &path) {
   return d;
 }
 
-template <class T> std::vector<T> read_all(hid_t file, const std::string &path, hid_t mem) {
+template <class T> std::vector<T> read_all(hid_t file, const std::string& path, hid_t mem) {
   std::size_t n = 1;
-  for (auto x : dataset_dims(file, path))
-    n *= static_cast<std::size_t>(x);
+  for (auto x : dataset_dims(file, path)) n *= static_cast<std::size_t>(x);
   std::vector<T> v(n);
   const hid_t ds = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
   EXPECT_GE(H5Dread(ds, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0) << path;
@@ -429,12 +399,11 @@ TEST(Snapshot, ReadTreeBehavesLikeTheOriginal) {
   qf::write_snapshot(path, tree, qf::State{});
   qf::Snapshot snap = qf::read_snapshot(path);
   EXPECT_TRUE(snap.state.values().empty());
-  for (qf::Tree *t : {&tree, &snap.tree}) {
+  for (qf::Tree* t : {&tree, &snap.tree}) {
     const auto phi = t->find_scalar("phi");
     t->set_bc(phi, qf::Side::left, qf::dirichlet([](double, double y) { return y * y; }));
     t->set_bc(phi, qf::Side::bottom, qf::neumann(0.5));
-    for (int f = 0; f < t->scalar_count(); ++f)
-      t->fill_ghosts(qf::Scalar{f});
+    for (int f = 0; f < t->scalar_count(); ++f) t->fill_ghosts(qf::Scalar{f});
     t->sync_faces(t->find_face_vector("flux"));
     t->adapt_cells([&](std::int32_t b, int i, int j) {
       return t->x(b, i) < 0.4 && t->y(b, j) < 0.4 ? qf::Decision::refine : qf::Decision::keep;
@@ -461,22 +430,22 @@ TEST(Snapshot, XdmfSidecarIsWellFormed) {
   ASSERT_NO_THROW(root = XmlReader(text).document());
   EXPECT_EQ(root.name, "Xdmf");
   EXPECT_TRUE(root.attributes.count("Version"));
-  const Element &grid = root.one("Domain").one("Grid");
+  const Element& grid = root.one("Domain").one("Grid");
 
-  const Element &time = grid.one("Time");
+  const Element& time = grid.one("Time");
   EXPECT_EQ(std::strtod(time.attributes.at("Value").c_str(), nullptr), state.get<double>("time"));
 
   const auto ncells = static_cast<hsize_t>(tree.leaf_cells());
-  const Element &topology = grid.one("Topology");
+  const Element& topology = grid.one("Topology");
   EXPECT_EQ(topology.attributes.at("TopologyType"), "Quadrilateral");
   EXPECT_EQ(topology.attributes.at("NumberOfElements"), std::to_string(ncells));
-  const Element &geometry = grid.one("Geometry");
+  const Element& geometry = grid.one("Geometry");
   EXPECT_EQ(geometry.attributes.at("GeometryType"), "XY");
 
   const auto attributes = grid.all("Attribute");
   ASSERT_EQ(attributes.size(), static_cast<std::size_t>(tree.scalar_count()));
   std::vector<std::string> names;
-  for (const auto *a : attributes) {
+  for (const auto* a : attributes) {
     names.push_back(a->attributes.at("Name"));
     EXPECT_EQ(a->attributes.at("Center"), "Cell");
   }
@@ -487,8 +456,8 @@ TEST(Snapshot, XdmfSidecarIsWellFormed) {
   const H5File file(path, H5F_ACC_RDONLY);
   ASSERT_GE(file.get(), 0);
   std::map<std::string, std::string> dataset_of; // element -> dataset path
-  auto check_item = [&](const Element &e, const std::string &key, std::vector<hsize_t> expected) {
-    const Element &item = e.one("DataItem");
+  auto check_item = [&](const Element& e, const std::string& key, std::vector<hsize_t> expected) {
+    const Element& item = e.one("DataItem");
     EXPECT_EQ(item.attributes.at("Format"), "HDF");
     const std::string ref = trim(item.text);
     const auto colon = ref.find(':');
@@ -503,8 +472,7 @@ TEST(Snapshot, XdmfSidecarIsWellFormed) {
   const auto points_dims = dataset_dims(file.get(), "/xdmf/points");
   ASSERT_EQ(points_dims.size(), 2u);
   check_item(geometry, "points", {points_dims[0], 2});
-  for (const auto *a : attributes)
-    check_item(*a, a->attributes.at("Name"), {ncells});
+  for (const auto* a : attributes) check_item(*a, a->attributes.at("Name"), {ncells});
 
   // the quads are the leaf cells, counter-clockwise, in the order of the values
   const auto quads = read_all<std::int64_t>(file.get(), dataset_of["quads"], H5T_NATIVE_INT64);
@@ -575,7 +543,7 @@ TEST(Snapshot, FileWithoutFormatAttributeThrows) {
 namespace {
 
 /// A small snapshot to damage.
-std::string small_snapshot(const TempDir &dir) {
+std::string small_snapshot(const TempDir& dir) {
   qf::Tree tree(qf::Domain{}, qf::TreeOptions{4, 5});
   tree.adapt_cells([](std::int32_t, int, int) { return qf::Decision::refine; });
   tree.add_scalar("phi");
@@ -634,9 +602,8 @@ TEST(Snapshot, UnknownIntergridThrows) {
   EXPECT_NE(msg.find("/cells/phi"), std::string::npos) << msg;
 
   // a program with its own operators resolves the name itself
-  const auto snap = qf::read_snapshot(path, [](const std::string &name, qf::InterGrid &out) {
-    if (name != "spline")
-      return qf::intergrid_by_name(name, out);
+  const auto snap = qf::read_snapshot(path, [](const std::string& name, qf::InterGrid& out) {
+    if (name != "spline") return qf::intergrid_by_name(name, out);
     out = {"spline", qf::restrict_average, qf::prolong_injection};
     return true;
   });

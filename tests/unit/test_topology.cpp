@@ -14,13 +14,11 @@
 
 namespace {
 
-template <int D>
-using Topo = qf::Topology<D>;
+template <int D> using Topo = qf::Topology<D>;
 
 /// the leaf containing the region of key `fine`, found with find() alone: climb to the
 /// deepest existing ancestor
-template <int D>
-std::int32_t leaf_at(const Topo<D>& t, qf::Key<D> fine) {
+template <int D> std::int32_t leaf_at(const Topo<D>& t, qf::Key<D> fine) {
   for (auto k = fine;; k = k.parent()) {
     const auto b = t.find(k);
     if (b >= 0) return t.is_leaf(b) ? b : -1; // an existing non-leaf would contain a finer leaf
@@ -28,8 +26,7 @@ std::int32_t leaf_at(const Topo<D>& t, qf::Key<D> fine) {
   }
 }
 
-template <int D>
-void check_invariants(const Topo<D>& t) {
+template <int D> void check_invariants(const Topo<D>& t) {
   const int depth = t.depth();
   // storage: (level, morton) strictly increasing; level ranges consistent
   for (std::int32_t b = 1; b < t.size(); ++b) ASSERT_TRUE(qf::storage_less<D>(t.key(b - 1), t.key(b)));

@@ -26,8 +26,7 @@ void refine_circle(qf::Tree& t, double cx, double cy, double r, int times) {
     });
 }
 
-template <class F>
-void set_leaves(qf::Tree& t, qf::Scalar s, F&& f) {
+template <class F> void set_leaves(qf::Tree& t, qf::Scalar s, F&& f) {
   const int B = t.block_size();
   for (const auto b : t.leaves())
     for (int j = 0; j < B; ++j)
@@ -39,8 +38,8 @@ double smooth(double x, double y) { return std::sin(2.1 * x + 0.3) * std::cos(1.
 } // namespace
 
 TEST(Tree, RejectsBadOptions) {
-  EXPECT_THROW(qf::Tree(qf::Domain{}, {6, 8}), std::invalid_argument);  // not a power of two
-  EXPECT_THROW(qf::Tree(qf::Domain{}, {8, 2}), std::invalid_argument);  // max_level < log2 B
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {6, 8}), std::invalid_argument); // not a power of two
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {8, 2}), std::invalid_argument); // max_level < log2 B
   EXPECT_THROW(qf::Tree(qf::Domain{0, 0, -1.0, 1, 1}, {}), std::invalid_argument);
   EXPECT_THROW(qf::Tree(qf::Domain{0, 0, 1.0, 0, 1}, {}), std::invalid_argument);
   qf::Tree t(qf::Domain{}, {});
@@ -102,12 +101,13 @@ TEST(Tree, BilinearProlongationIsSecondOrder) {
     double err = 0.0;
     for (const auto b : t.leaves())
       for (int j = 0; j < 8; ++j)
-        for (int i = 0; i < 8; ++i) err = std::max(err, std::abs(t.at(s, b, i, j) - smooth(t.x(b, i), t.y(b, j))));
+        for (int i = 0; i < 8; ++i)
+          err = std::max(err, std::abs(t.at(s, b, i, j) - smooth(t.x(b, i), t.y(b, j))));
     errors.push_back(err);
   }
   for (std::size_t n = 1; n < errors.size(); ++n)
-    EXPECT_GT(errors[n - 1] / errors[n], 3.5) << "levels " << n + 3 << " -> " << n + 4 << ": " << errors[n - 1]
-                                              << " -> " << errors[n];
+    EXPECT_GT(errors[n - 1] / errors[n], 3.5)
+        << "levels " << n + 3 << " -> " << n + 4 << ": " << errors[n - 1] << " -> " << errors[n];
 }
 
 TEST(Tree, InjectionRefineThenCoarsenIsExact) {
@@ -175,7 +175,8 @@ TEST(Tree, EveryFaceOwnedOnceAndSynchronised) {
     const auto o = t.owned_faces(b);
     const double h = t.h(b);
     for (int j = 0; j < B; ++j)
-      for (int i = o.xbegin; i < o.xend; ++i) t.face_x(f, b)[i + j * (B + 1)] = ux(t.x(b, i) - 0.5 * h, t.y(b, j));
+      for (int i = o.xbegin; i < o.xend; ++i)
+        t.face_x(f, b)[i + j * (B + 1)] = ux(t.x(b, i) - 0.5 * h, t.y(b, j));
     for (int j = o.ybegin; j < o.yend; ++j)
       for (int i = 0; i < B; ++i) t.face_y(f, b)[i + j * B] = uy(t.x(b, i), t.y(b, j) - 0.5 * h);
   }
@@ -263,8 +264,8 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
       for (int j = -2; j < 6; ++j)
         for (int i = -2; i < 6; ++i) {
           const double x = t.at(a, b, i, j), y = t.at(ref, b, i, j);
-          ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0) << "trial " << trial << " block " << b << " cell " << i
-                                                       << "," << j << ": " << x << " vs " << y;
+          ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0)
+              << "trial " << trial << " block " << b << " cell " << i << "," << j << ": " << x << " vs " << y;
         }
   }
 }

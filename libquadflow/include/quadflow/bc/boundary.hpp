@@ -34,8 +34,8 @@ enum class BCType { dirichlet, neumann };
 
 struct BC {
   BCType type = BCType::neumann;
-  double value = 0.0;                          ///< used when fn is empty
-  std::function<double(double, double)> fn;    ///< value at the point (x, y) of the side
+  double value = 0.0;                       ///< used when fn is empty
+  std::function<double(double, double)> fn; ///< value at the point (x, y) of the side
 
   double at(double x, double y) const { return fn ? fn(x, y) : value; }
 };
@@ -46,9 +46,7 @@ inline BC dirichlet(std::function<double(double, double)> g) {
 }
 /// g: the derivative along the outward normal
 inline BC neumann(double g = 0.0) { return {BCType::neumann, g, {}}; }
-inline BC neumann(std::function<double(double, double)> g) {
-  return {BCType::neumann, 0.0, std::move(g)};
-}
+inline BC neumann(std::function<double(double, double)> g) { return {BCType::neumann, 0.0, std::move(g)}; }
 
 /// The conditions along one side, as pieces [begin, end) of the tangential coordinate.
 class SideBC {

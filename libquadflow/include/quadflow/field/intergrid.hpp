@@ -42,9 +42,12 @@ inline InterGrid intergrid_injection() { return {"injection", restrict_average, 
 
 /// The operator pair a snapshot names, or false if the name is unknown.
 inline bool intergrid_by_name(const std::string& name, InterGrid& out) {
-  if (name == "bilinear") out = intergrid_bilinear();
-  else if (name == "injection") out = intergrid_injection();
-  else return false;
+  if (name == "bilinear")
+    out = intergrid_bilinear();
+  else if (name == "injection")
+    out = intergrid_injection();
+  else
+    return false;
   return true;
 }
 

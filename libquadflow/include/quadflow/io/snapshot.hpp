@@ -48,7 +48,7 @@ inline constexpr int snapshot_format_version = 1;
 /// Write `path` (HDF5) and its XDMF sidecar (`path` with extension .xmf). Field and state
 /// names become HDF5 link names, so they must be non-empty, hold no '/' and not be "."; a
 /// cell field may not be named "points" or "quads" (the viewer's datasets).
-void write_snapshot(const std::string &path, const Tree &tree, const State &state);
+void write_snapshot(const std::string& path, const Tree& tree, const State& state);
 
 struct Snapshot {
   Tree tree;
@@ -56,14 +56,14 @@ struct Snapshot {
 };
 
 /// Maps a stored inter-grid name to operators; false if the name is unknown.
-using InterGridResolver = std::function<bool(const std::string &name, InterGrid &out)>;
+using InterGridResolver = std::function<bool(const std::string& name, InterGrid& out)>;
 
 /// Read a file written by write_snapshot: the same domain, options, block set, fields (with
 /// their inter-grid operators, resolved by name) and state. Boundary conditions are the
 /// defaults: set them again.
-Snapshot read_snapshot(const std::string &path, const InterGridResolver &resolve = intergrid_by_name);
+Snapshot read_snapshot(const std::string& path, const InterGridResolver& resolve = intergrid_by_name);
 
 /// The XDMF sidecar's path for a snapshot path (its extension replaced by .xmf).
-std::string xdmf_path(const std::string &path);
+std::string xdmf_path(const std::string& path);
 
 } // namespace qf

@@ -17,8 +17,7 @@ public:
 
   void set(const std::string& name, Value v) { values_[name] = std::move(v); }
   bool has(const std::string& name) const { return values_.count(name) != 0; }
-  template <class T>
-  const T& get(const std::string& name) const {
+  template <class T> const T& get(const std::string& name) const {
     const auto it = values_.find(name);
     if (it == values_.end()) throw std::out_of_range("State: no entry '" + name + "'");
     if (const T* v = std::get_if<T>(&it->second)) return *v;

@@ -17,8 +17,7 @@
 namespace qf {
 
 /// f(block) for every leaf block, in parallel.
-template <class F>
-void for_each_leaf(const Tree& tree, F&& f) {
+template <class F> void for_each_leaf(const Tree& tree, F&& f) {
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
 #pragma omp parallel for schedule(static)
@@ -26,8 +25,7 @@ void for_each_leaf(const Tree& tree, F&& f) {
 }
 
 /// f(block) for every block of tree level k, in parallel.
-template <class F>
-void for_each_level(const Tree& tree, int k, F&& f) {
+template <class F> void for_each_level(const Tree& tree, int k, F&& f) {
   const auto& t = tree.topology();
   const std::int32_t b0 = t.level_begin(k), b1 = t.level_begin(k + 1);
 #pragma omp parallel for schedule(static)
@@ -35,8 +33,7 @@ void for_each_level(const Tree& tree, int k, F&& f) {
 }
 
 /// f(block, i, j) for every leaf cell, in parallel.
-template <class F>
-void for_each_leaf_cell(const Tree& tree, F&& f) {
+template <class F> void for_each_leaf_cell(const Tree& tree, F&& f) {
   const int B = tree.block_size();
   for_each_leaf(tree, [&](std::int32_t b) {
     for (int j = 0; j < B; ++j)
@@ -46,8 +43,7 @@ void for_each_leaf_cell(const Tree& tree, F&& f) {
 
 /// f(block, i, j) for every x-face of the leaf tiling, each once (tree.owned_faces): face i
 /// of row j is the west side of cell (i, j); at a resolution jump the fine faces are visited.
-template <class F>
-void for_each_face_x(const Tree& tree, F&& f) {
+template <class F> void for_each_face_x(const Tree& tree, F&& f) {
   const int B = tree.block_size();
   for_each_leaf(tree, [&](std::int32_t b) {
     const auto o = tree.owned_faces(b);
@@ -58,8 +54,7 @@ void for_each_face_x(const Tree& tree, F&& f) {
 
 /// f(block, i, j) for every y-face of the leaf tiling, each once: face j of column i is the
 /// south side of cell (i, j).
-template <class F>
-void for_each_face_y(const Tree& tree, F&& f) {
+template <class F> void for_each_face_y(const Tree& tree, F&& f) {
   const int B = tree.block_size();
   for_each_leaf(tree, [&](std::int32_t b) {
     const auto o = tree.owned_faces(b);
@@ -70,8 +65,7 @@ void for_each_face_y(const Tree& tree, F&& f) {
 
 /// Sum over leaf blocks of f(block) (a double), the same bits for any thread count.
 /// `scratch` holds one slot per leaf (kept by the caller so that loops do not allocate).
-template <class F>
-double sum_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
+template <class F> double sum_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
   scratch.resize(static_cast<std::size_t>(n));
@@ -83,8 +77,7 @@ double sum_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
 }
 
 /// Maximum over leaf blocks of f(block); NaN propagates (a NaN anywhere gives NaN).
-template <class F>
-double max_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
+template <class F> double max_over_leaves(const Tree& tree, std::vector<double>& scratch, F&& f) {
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
   scratch.resize(static_cast<std::size_t>(n));

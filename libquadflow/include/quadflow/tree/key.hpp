@@ -12,8 +12,7 @@
 
 namespace qf {
 
-template <int D>
-struct Key {
+template <int D> struct Key {
   static_assert(D == 2 || D == 3, "quadtree (D = 2) or octree (D = 3)");
   static constexpr int children = 1 << D;
 
@@ -70,19 +69,16 @@ struct Key {
 };
 
 /// Decode a Morton code back into coordinates (inverse of Key::morton()).
-template <int D>
-constexpr Key<D> key_from_morton(int level, std::uint64_t m) {
+template <int D> constexpr Key<D> key_from_morton(int level, std::uint64_t m) {
   constexpr int bits = 64 / D;
   Key<D> k{level, {}};
   for (int b = 0; b < bits; ++b)
-    for (int d = 0; d < D; ++d)
-      k.x[d] |= static_cast<std::int32_t>(((m >> (D * b + d)) & 1u) << b);
+    for (int d = 0; d < D; ++d) k.x[d] |= static_cast<std::int32_t>(((m >> (D * b + d)) & 1u) << b);
   return k;
 }
 
 /// Storage order of blocks: level first, Z order within a level.
-template <int D>
-constexpr bool storage_less(const Key<D>& a, const Key<D>& b) {
+template <int D> constexpr bool storage_less(const Key<D>& a, const Key<D>& b) {
   return a.level != b.level ? a.level < b.level : a.morton() < b.morton();
 }
 

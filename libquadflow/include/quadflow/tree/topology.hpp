@@ -35,8 +35,7 @@
 
 namespace qf {
 
-template <int D>
-class Topology {
+template <int D> class Topology {
 public:
   static constexpr int children = 1 << D;
   /// number of entries of the 3^D neighbourhood (the centre, entry `self`, included)
@@ -161,8 +160,7 @@ public:
     for (std::int32_t b = 0; b < size(); ++b) level[keys_[b].level].push_back(morton_[b]);
     for (std::int32_t b = 0; b < size(); ++b)
       if (refine[b] && is_leaf(b) && keys_[b].level < max_level_)
-        for (int c = 0; c < children; ++c)
-          level[keys_[b].level + 1].push_back(keys_[b].child(c).morton());
+        for (int c = 0; c < children; ++c) level[keys_[b].level + 1].push_back(keys_[b].child(c).morton());
     for (auto& l : level) sort_unique(l);
     balance(level);
 
@@ -194,8 +192,7 @@ public:
       if (!removed.empty()) {
         sort_unique(removed);
         auto& lv = level[l];
-        lv.erase(std::remove_if(lv.begin(), lv.end(),
-                                [&](std::uint64_t m) { return has(removed, m); }),
+        lv.erase(std::remove_if(lv.begin(), lv.end(), [&](std::uint64_t m) { return has(removed, m); }),
                  lv.end());
         break; // one level per call
       }
@@ -217,8 +214,7 @@ public:
     const int deepest = n ? keys_.back().level : 0;
     level_begin_.assign(static_cast<std::size_t>(deepest) + 2, static_cast<std::int32_t>(n));
     for (std::size_t b = n; b-- > 0;) level_begin_[keys_[b].level] = static_cast<std::int32_t>(b);
-    for (int l = deepest; l >= 0; --l)
-      level_begin_[l] = std::min(level_begin_[l], level_begin_[l + 1]);
+    for (int l = deepest; l >= 0; --l) level_begin_[l] = std::min(level_begin_[l], level_begin_[l + 1]);
 
     parent_.assign(n, -1);
     first_child_.assign(n, -1);

@@ -206,8 +206,7 @@ public:
   AdaptStats adapt(std::span<const Decision> per_block);
   /// The same with the policy per cell: a leaf block refines if one of its cells asks,
   /// and may coarsen if all its cells ask. decide(block, i, j) -> Decision.
-  template <class F>
-  AdaptStats adapt_cells(F&& decide);
+  template <class F> AdaptStats adapt_cells(F&& decide);
 
   /// Replace the block set (whole families, complete levels), fields following as in adapt.
   void rebuild(std::vector<Key<2>> keys);
@@ -237,17 +236,16 @@ private:
   std::ptrdiff_t P_ = 12;
   std::size_t S_ = 144, F_ = 144;
   Topo topo_;
-  std::vector<double> h_;            // cell size per tree level
+  std::vector<double> h_; // cell size per tree level
   std::vector<CellField> cells_;
   std::vector<FaceField> faces_;
-  std::vector<OwnedFaces> owned_;    // per block (meaningful for leaves)
+  std::vector<OwnedFaces> owned_;            // per block (meaningful for leaves)
   std::vector<std::int32_t> fill_order_;     // blocks whose rings fill_ghosts fills, coarse first
   std::vector<std::int32_t> restrict_order_; // refined blocks whose values those rings read, fine first
   std::vector<std::size_t> fill_levels_, restrict_levels_; // where each level starts in them
 };
 
-template <class F>
-AdaptStats Tree::adapt_cells(F&& decide) {
+template <class F> AdaptStats Tree::adapt_cells(F&& decide) {
   std::vector<Decision> per_block(static_cast<std::size_t>(blocks()), Decision::keep);
   for (const auto b : leaves()) {
     bool refine = false, coarsen = true;

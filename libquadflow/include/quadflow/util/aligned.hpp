@@ -18,24 +18,17 @@ namespace qf {
 void* allocate_field_storage(std::size_t bytes);
 void free_field_storage(void* p, std::size_t bytes) noexcept;
 
-template <class T>
-struct AlignedAllocator {
+template <class T> struct AlignedAllocator {
   using value_type = T;
-  template <class U>
-  struct rebind {
-    using other = AlignedAllocator<U>;
-  };
+  template <class U> struct rebind { using other = AlignedAllocator<U>; };
   AlignedAllocator() = default;
-  template <class U>
-  AlignedAllocator(const AlignedAllocator<U>&) {}
+  template <class U> AlignedAllocator(const AlignedAllocator<U>&) {}
   T* allocate(std::size_t n) { return static_cast<T*>(allocate_field_storage(n * sizeof(T))); }
   void deallocate(T* p, std::size_t n) noexcept { free_field_storage(p, n * sizeof(T)); }
-  template <class U>
-  void construct(U* p) noexcept {
+  template <class U> void construct(U* p) noexcept {
     ::new (static_cast<void*>(p)) U; // default-initialisation: no zeroing
   }
-  template <class U, class... Args>
-  void construct(U* p, Args&&... args) {
+  template <class U, class... Args> void construct(U* p, Args&&... args) {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
   friend bool operator==(const AlignedAllocator&, const AlignedAllocator&) { return true; }
