@@ -78,7 +78,8 @@ FaceVector Tree::find_face_vector(const std::string& name) const {
 std::size_t Tree::memory_bytes() const {
   std::size_t bytes = sizeof(*this) + topo_.memory_bytes() + h_.capacity() * sizeof(double) +
                       owned_.capacity() * sizeof(OwnedFaces) +
-                      (fill_order_.capacity() + restrict_order_.capacity()) * sizeof(std::int32_t);
+                      (fill_order_.capacity() + restrict_order_.capacity()) * sizeof(std::int32_t) +
+                      (fill_levels_.capacity() + restrict_levels_.capacity()) * sizeof(std::size_t);
   for (const auto& f : cells_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
   for (const auto& f : faces_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
   return bytes;
@@ -171,8 +172,12 @@ void Tree::restrict_block(Scalar f, std::int32_t b) {
 }
 
 void Tree::restrict_all(Scalar f) {
-  for (std::int32_t b = blocks() - 1; b >= 0; --b)
-    if (!topo_.is_leaf(b)) restrict_block(f, b);
+  for (int k = topo_.depth() - 1; k >= 0; --k) {
+    const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
+    for (std::int32_t b = b0; b < b1; ++b)
+      if (!topo_.is_leaf(b)) restrict_block(f, b);
+  }
 }
 
 // Cells [x0, x1) x [y0, y1) of block b (local indices, ghosts allowed) from its parent.
@@ -487,7 +492,9 @@ void Tree::rebuild(std::vector<Key<2>> keys) {
     if (from[b] < 0) deepest_new = std::max(deepest_new, topo_.key(static_cast<std::int32_t>(b)).level);
   for (int k = 1; k <= deepest_new; ++k) {
     for (int f = 0; f < scalar_count(); ++f) fill_ghosts_level(Scalar{f}, k - 1);
-    for (std::int32_t b = topo_.level_begin(k); b < topo_.level_begin(k + 1); ++b) {
+    const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
+    for (std::int32_t b = b0; b < b1; ++b) {
       if (from[b] >= 0) continue;
       for (int f = 0; f < scalar_count(); ++f) prolong_block(Scalar{f}, b);
       for (int f = 0; f < face_count(); ++f) prolong_block_faces(FaceVector{f}, b);
