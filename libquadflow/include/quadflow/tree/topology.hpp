@@ -206,11 +206,28 @@ public:
 
   /// Replace the block set by `keys` (any order; whole families; every level complete).
   void build(std::vector<Key<D>> keys) {
-    std::sort(keys.begin(), keys.end(), storage_less<D>);
     keys_ = std::move(keys);
     const auto n = keys_.size();
     morton_.resize(n);
     for (std::size_t b = 0; b < n; ++b) morton_[b] = keys_[b].morton();
+    // adapted() hands the keys over in storage order already: sort only when needed, and
+    // then on precomputed codes
+    bool sorted = true;
+    for (std::size_t b = 1; b < n && sorted; ++b)
+      sorted = keys_[b - 1].level < keys_[b].level ||
+               (keys_[b - 1].level == keys_[b].level && morton_[b - 1] < morton_[b]);
+    if (!sorted) {
+      std::vector<std::size_t> order(n);
+      for (std::size_t b = 0; b < n; ++b) order[b] = b;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t c) {
+        return keys_[a].level != keys_[c].level ? keys_[a].level < keys_[c].level : morton_[a] < morton_[c];
+      });
+      std::vector<Key<D>> k(n);
+      std::vector<std::uint64_t> m(n);
+      for (std::size_t b = 0; b < n; ++b) k[b] = keys_[order[b]], m[b] = morton_[order[b]];
+      keys_.swap(k);
+      morton_.swap(m);
+    }
     const int deepest = n ? keys_.back().level : 0;
     level_begin_.assign(static_cast<std::size_t>(deepest) + 2, static_cast<std::int32_t>(n));
     for (std::size_t b = n; b-- > 0;) level_begin_[keys_[b].level] = static_cast<std::int32_t>(b);
@@ -256,12 +273,14 @@ public:
       }
     }
 
-    leaves_.clear();
+    // leaves in Z order across levels: sort (code, block) pairs, codes computed once
+    std::vector<std::pair<std::uint64_t, std::int32_t>> z;
     for (std::size_t b = 0; b < n; ++b)
-      if (first_child_[b] < 0) leaves_.push_back(static_cast<std::int32_t>(b));
-    std::sort(leaves_.begin(), leaves_.end(), [&](std::int32_t a, std::int32_t c) {
-      return keys_[a].zorder(deepest) < keys_[c].zorder(deepest);
-    });
+      if (first_child_[b] < 0)
+        z.emplace_back(morton_[b] << (D * (deepest - keys_[b].level)), static_cast<std::int32_t>(b));
+    std::sort(z.begin(), z.end());
+    leaves_.resize(z.size());
+    for (std::size_t l = 0; l < z.size(); ++l) leaves_[l] = z[l].second;
   }
 
 private:
