@@ -38,6 +38,7 @@ if(QF_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(QF_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
   add_subdirectory(benchmarks)
 endif()
 

@@ -1,3 +1,8 @@
+# Benchmark programs: speed against error, tables on stdout and JSON with --json FILE.
 add_executable(bench_tree bench_tree.cpp)
 target_link_libraries(bench_tree PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
                                          $<BUILD_INTERFACE:quadflow_build_options>)
+
+add_executable(bench_kernels bench_kernels.cpp)
+target_link_libraries(bench_kernels PRIVATE quadflow::quadflow benchmark::benchmark
+                                            $<BUILD_INTERFACE:quadflow_build_options>)
