@@ -85,6 +85,15 @@ std::size_t Tree::memory_bytes() const {
   return bytes;
 }
 
+SideBC& Tree::side_bc(Scalar f, Side s) {
+  if (f.id < 0 || f.id >= scalar_count()) throw std::invalid_argument("Tree::set_bc: no such field");
+  const bool periodic = normal_direction(s) == 0 ? domain_.periodic_x : domain_.periodic_y;
+  if (periodic)
+    throw std::invalid_argument("Tree::set_bc: field '" + cells_[f.id].name + "': side " +
+                                std::to_string(static_cast<int>(s)) + " is periodic and takes no condition");
+  return cells_[f.id].bc[static_cast<int>(s)];
+}
+
 // ---- caches ------------------------------------------------------------------------------
 
 void Tree::derive_caches() {

@@ -47,6 +47,12 @@ TEST(Tree, RejectsBadOptions) {
   EXPECT_THROW(t.add_scalar("p"), std::invalid_argument);
   EXPECT_EQ(t.find_scalar("p").id, 0);
   EXPECT_EQ(t.find_scalar("q").id, -1);
+  EXPECT_THROW(t.set_bc(qf::Scalar{0}, qf::Side::bottom, 0.5, 0.5, qf::dirichlet(0.0)),
+               std::invalid_argument);
+  qf::Tree periodic(qf::Domain{0, 0, 1.0, 1, 1, true, false}, {});
+  auto s = periodic.add_scalar("s");
+  EXPECT_THROW(periodic.set_bc(s, qf::Side::left, qf::dirichlet(0.0)), std::invalid_argument);
+  EXPECT_NO_THROW(periodic.set_bc(s, qf::Side::top, qf::dirichlet(0.0)));
 }
 
 TEST(Tree, GeometryOfLevels) {
@@ -254,6 +260,8 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
           t.at(ref, b, i, j) = v;
         }
     for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
+      const bool periodic = qf::normal_direction(side) == 0 ? t.domain().periodic_x : t.domain().periodic_y;
+      if (periodic) continue;
       t.set_bc(a, side, qf::dirichlet(0.5));
       t.set_bc(ref, side, qf::dirichlet(0.5));
     }

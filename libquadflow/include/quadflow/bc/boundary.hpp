@@ -20,6 +20,8 @@
 #include <algorithm>
 #include <functional>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -64,6 +66,9 @@ public:
   }
   /// a condition on [begin, end), splitting what was there
   void set(double begin, double end, BC bc) {
+    if (!(begin < end))
+      throw std::invalid_argument("boundary segment [" + std::to_string(begin) + ", " + std::to_string(end) +
+                                  "): begin must be less than end");
     std::vector<Piece> out;
     for (auto& p : pieces_) {
       if (p.end <= begin || p.begin >= end) {

@@ -174,9 +174,12 @@ public:
   OwnedFaces owned_faces(std::int32_t b) const { return owned_[b]; }
 
   // ---- boundary conditions -----------------------------------------------------------
-  void set_bc(Scalar f, Side s, BC bc) { cells_[f.id].bc[static_cast<int>(s)].set(std::move(bc)); }
+  /// The condition on a whole side (a periodic side has none: it is an error to set one).
+  void set_bc(Scalar f, Side s, BC bc) { side_bc(f, s).set(std::move(bc)); }
+  /// The condition on [begin, end) of a side, in the tangential coordinate (y on the left
+  /// and right sides, x on the bottom and top).
   void set_bc(Scalar f, Side s, double begin, double end, BC bc) {
-    cells_[f.id].bc[static_cast<int>(s)].set(begin, end, std::move(bc));
+    side_bc(f, s).set(begin, end, std::move(bc));
   }
   const SideBC& bc(Scalar f, Side s) const { return cells_[f.id].bc[static_cast<int>(s)]; }
 
@@ -224,6 +227,7 @@ private:
   };
 
   void derive_caches();
+  SideBC& side_bc(Scalar f, Side s);
   void prolong_block(Scalar f, std::int32_t b);
   void prolong_block_faces(FaceVector f, std::int32_t b);
   void restrict_block(Scalar f, std::int32_t b);
