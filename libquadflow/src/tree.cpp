@@ -196,14 +196,14 @@ void Tree::prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0,
   const double* coarse = cf.data.data() + p * S_ + G * P_ + G;
   double* fine = cf.data.data() + b * S_ + G * P_ + G;
   const int ox = (k.x[0] & 1) * B_, oy = (k.x[1] & 1) * B_;
-  auto region = [&](auto prolong) {
+  auto region = [&](auto op) {
     for (int j = y0; j < y1; ++j) {
       const int gy = j + oy;
       const int cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
       for (int i = x0; i < x1; ++i) {
         const int gx = i + ox;
         const int ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
-        fine[i + j * P_] = prolong(coarse + ci + cj * P_, P_, sx, sy);
+        fine[i + j * P_] = op(coarse + ci + cj * P_, P_, sx, sy);
       }
     }
   };
@@ -332,6 +332,19 @@ void Tree::fill_ghosts(Scalar f, Halo halo) {
       fill_block_ghosts(f, b, topo_.is_leaf(b) ? halo : inner);
     }
   }
+}
+
+void Tree::fill_ghosts_truncated(Scalar f, int k, Halo halo) {
+  for (int l = k - 1; l >= 0; --l) {
+    const std::int32_t b0 = topo_.level_begin(l), b1 = topo_.level_begin(l + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
+    for (std::int32_t b = b0; b < b1; ++b)
+      if (!topo_.is_leaf(b)) restrict_block(f, b);
+  }
+  // coarser levels whole (their rings are prolonged from), then level k
+  const Halo inner{halo.depth, true};
+  for (int l = 0; l < k; ++l) fill_ghosts_level(f, l, inner);
+  fill_ghosts_level(f, k, halo);
 }
 
 void Tree::fill_ghosts_level(Scalar f, int k, Halo halo) {

@@ -7,6 +7,8 @@
 #include "quadflow/field/intergrid.hpp"
 #include "quadflow/io/snapshot.hpp"
 #include "quadflow/io/state.hpp"
+#include "quadflow/solvers/multigrid.hpp"
+#include "quadflow/solvers/poisson.hpp"
 #include "quadflow/tree/iterate.hpp"
 #include "quadflow/tree/key.hpp"
 #include "quadflow/tree/topology.hpp"

@@ -83,6 +83,13 @@ public:
     pieces_ = std::move(out);
   }
   const std::vector<Piece>& pieces() const { return pieces_; }
+  /// The same pieces with zero data: the conditions a correction (a difference of two
+  /// fields that both satisfy this side's conditions) satisfies.
+  SideBC homogeneous() const {
+    SideBC h = *this;
+    for (auto& p : h.pieces_) p.bc = BC{p.bc.type, 0.0, {}};
+    return h;
+  }
 
   /// The ghost value for a face spanning [t0, t1] of the tangential coordinate, whose
   /// interior mirror cell has value `interior` at distance `delta` from the side.

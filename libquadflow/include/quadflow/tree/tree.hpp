@@ -182,6 +182,12 @@ public:
     side_bc(f, s).set(begin, end, std::move(bc));
   }
   const SideBC& bc(Scalar f, Side s) const { return cells_[f.id].bc[static_cast<int>(s)]; }
+  /// Give `to` the conditions of `from` (with zero data if `homogeneous`: the conditions of
+  /// a correction to `from`).
+  void copy_bc(Scalar to, Scalar from, bool homogeneous) {
+    for (int s = 0; s < 4; ++s)
+      cells_[to.id].bc[s] = homogeneous ? cells_[from.id].bc[s].homogeneous() : cells_[from.id].bc[s];
+  }
 
   // ---- inter-grid --------------------------------------------------------------------
   /// Restrict every refined block from its children, finest first.
@@ -193,11 +199,19 @@ public:
   void fill_ghosts(std::span<const Scalar> fs, Halo halo = {}) {
     for (auto f : fs) fill_ghosts(f, halo);
   }
+  /// Fill the rings of the tree cut at tree level k, whose leaves are the blocks of level k
+  /// and the leaves coarser than k (the multigrid's level-k grid): refined blocks coarser
+  /// than k are restricted from their children first, the blocks of level k hold values of
+  /// their own.
+  void fill_ghosts_truncated(Scalar f, int k, Halo halo = {});
   /// Fill the ghost rings of every block of tree level k, assuming the blocks of level k
   /// and the rings of level k - 1 hold their values (the multigrid's per-level fill).
   void fill_ghosts_level(Scalar f, int k, Halo halo = {});
   /// Fill the ghost ring of block b (its neighbours' values and its parent's ring ready).
   void fill_block_ghosts(Scalar f, std::int32_t b, Halo halo = {});
+  /// Set the interior of block b from its parent by the field's prolongation (the parent's
+  /// ring filled).
+  void prolong(Scalar f, std::int32_t b) { prolong_block(f, b); }
   /// Make every leaf's copy of a shared face equal to the owner's (a coarse face takes the
   /// mean of the fine faces on it), and restrict faces to refined blocks.
   void sync_faces(FaceVector f);

@@ -1,0 +1,69 @@
+// The multigrid cycle, generic: it knows only the verbs of a problem on a hierarchy of
+// levels 0 (coarsest, solved exactly) to depth (the leaves), not what the equation is.
+//
+// Correction scheme, as Gerris and Basilisk: each cycle computes the residual on the leaves,
+// restricts it to every level, solves exactly on level 0, then climbs: on each finer level
+// the correction starts as the prolongation of the coarser one and is relaxed `nrelax`
+// times; the leaves' correction is added to the solution. This is a V(0, nrelax) cycle
+// ("sawtooth"): no smoothing on the way down, the down-leg being the restriction alone.
+//
+// A Problem provides:
+//   int depth() const;                 finest level
+//   double residual();                 residual on the leaves; returns its max norm
+//   void restrict_residual();          residual to every level
+//   void coarse_solve();               exact correction on level 0
+//   void prolong_correction(int k);    level-k correction from level k - 1
+//   void relax(int k);                 one relaxation of the level-k correction
+//   void apply_correction();           solution += leaves' correction
+// Solvers return statistics and never print; the caller logs and decides what a solve that
+// reached its cap means.
+#pragma once
+
+#include <chrono>
+#include <cmath>
+
+namespace qf {
+
+struct MGParams {
+  double tolerance = 1e-8; ///< on the max norm of the residual
+  bool relative = true;    ///< tolerance relative to the initial residual (else absolute)
+  int max_cycles = 30;
+  int min_cycles = 0;
+  int nrelax = 4; ///< relaxations per level and cycle
+};
+
+struct MGStats {
+  int cycles = 0;
+  double residual_before = 0.0; ///< max norm before the first cycle
+  double residual_after = 0.0;  ///< max norm after the last
+  long relaxations = 0;         ///< level relaxations done (all levels, all cycles)
+  double seconds = 0.0;
+  bool converged = false; ///< false: the cycle cap was reached first (or a NaN appeared)
+};
+
+template <class Problem>
+MGStats mg_solve(Problem& p, const MGParams& params) {
+  const auto start = std::chrono::steady_clock::now();
+  MGStats st;
+  double res = p.residual();
+  st.residual_before = res;
+  const double target = params.relative ? params.tolerance * res : params.tolerance;
+  while (std::isfinite(res) && (res > target || st.cycles < params.min_cycles) && st.cycles < params.max_cycles) {
+    p.restrict_residual();
+    p.coarse_solve();
+    for (int k = 1; k <= p.depth(); ++k) {
+      p.prolong_correction(k);
+      for (int n = 0; n < params.nrelax; ++n) p.relax(k);
+      st.relaxations += params.nrelax;
+    }
+    p.apply_correction();
+    res = p.residual();
+    ++st.cycles;
+  }
+  st.residual_after = res;
+  st.converged = std::isfinite(res) && res <= target;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return st;
+}
+
+} // namespace qf

@@ -1,0 +1,68 @@
+// Poisson-Helmholtz on the adaptive tree:   div(alpha grad a) + lambda a = b
+//
+// Finite volumes on the leaves: the flux density alpha (a_c - a_nb) / h through each face of
+// the leaf tiling is computed once, on the face's owner (the fine side at a resolution jump,
+// where the coarse neighbour is seen through the prolonged ghost); a coarse face carries the
+// mean of the fine densities on it (Tree::sync_faces). So the flux through a coarse face is
+// the sum of the fluxes through the fine faces that make it up, exactly: the discrete
+// divergence is conservative, and summed over the leaves it telescopes to the boundary.
+//
+// Geometric multigrid on the tree's own levels (solvers/multigrid.hpp): the level-k grid
+// is the tree cut at level k (its blocks of level k and the leaves coarser than k, Basilisk's
+// "level or leaf"), relaxed by Gauss-Seidel inside each block with the ghosts of the cut
+// tree held for the sweep (blocks relax independently: parallel, and the same bits for any
+// thread count). Coarse coefficients: alpha on a coarse face is the mean of the fine faces'
+// alpha on it, i.e. the face sum per unit length (restriction of the face field), not an
+// average of cell values, which fails with contrasts of 1e6; lambda is volume-averaged.
+// Level 0, the root blocks' grid, is solved directly (Eigen's sparse LU, factorised once).
+// The correction obeys the homogeneous version of a's boundary conditions.
+//
+// The unknown's boundary conditions are a's (set on the tree); alpha may be omitted (1)
+// and lambda too (0). sync_faces is applied to alpha, so its copies on shared faces and on
+// refined blocks follow its owners'.
+#pragma once
+
+#include "quadflow/solvers/multigrid.hpp"
+#include "quadflow/tree/tree.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace qf {
+
+class Poisson {
+public:
+  Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha = {}, Scalar lambda = {});
+  ~Poisson();
+  Poisson(const Poisson&) = delete;
+  Poisson& operator=(const Poisson&) = delete;
+
+  /// Multigrid V-cycles until the residual's max norm meets the tolerance or the cap.
+  MGStats solve(const MGParams& params = {});
+
+  /// The residual b - (div(alpha grad a) + lambda a) on the leaves, into residual_field();
+  /// returns its max norm.
+  double residual();
+  Scalar residual_field() const { return r_; }
+
+  // the verbs of the multigrid cycle
+  int depth() const;
+  void restrict_residual();
+  void coarse_solve();
+  void prolong_correction(int k);
+  void relax(int k);
+  void apply_correction();
+
+private:
+  struct Coarse;
+  void setup_coarse();
+
+  Tree& t_;
+  Scalar a_, b_, lambda_, r_, e_;
+  FaceVector alpha_, flux_;
+  std::vector<std::vector<std::int32_t>> level_blocks_; // the blocks of each level's grid
+  std::unique_ptr<Coarse> coarse_;
+  std::vector<double> scratch_;
+};
+
+} // namespace qf

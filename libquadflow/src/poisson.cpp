@@ -1,0 +1,240 @@
+// Poisson-Helmholtz multigrid on the tree; the equations and choices are in
+// solvers/poisson.hpp.
+#include "quadflow/solvers/poisson.hpp"
+
+#include "quadflow/tree/iterate.hpp"
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace qf {
+
+namespace {
+const int west = Topology<2>::direction({-1, 0}), east = Topology<2>::direction({1, 0});
+const int south = Topology<2>::direction({0, -1}), north = Topology<2>::direction({0, 1});
+constexpr Halo five_point{1, false};
+
+/// a field name not yet taken, derived from `base`
+std::string free_name(const Tree& t, const std::string& base) {
+  std::string name = base;
+  for (int n = 2; t.find_scalar(name).id >= 0 || t.find_face_vector(name).id >= 0; ++n)
+    name = base + std::to_string(n);
+  return name;
+}
+} // namespace
+
+struct Poisson::Coarse {
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  Eigen::VectorXd rhs, x;
+};
+
+Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda)
+    : t_(tree), a_(a), b_(b), lambda_(lambda), alpha_(alpha) {
+  if (a.id < 0 || b.id < 0) throw std::invalid_argument("Poisson: the unknown and the right-hand side are required");
+  const std::string base = t_.name(a);
+  r_ = t_.add_scalar(free_name(t_, base + ".residual"));
+  e_ = t_.add_scalar(free_name(t_, base + ".correction"));
+  flux_ = t_.add_face_vector(free_name(t_, base + ".flux"));
+  t_.copy_bc(e_, a_, true);
+  if (alpha_.id < 0) {
+    alpha_ = t_.add_face_vector(free_name(t_, base + ".alpha"));
+    std::fill(t_.data(alpha_).begin(), t_.data(alpha_).end(), 1.0);
+  }
+  t_.sync_faces(alpha_);
+  if (lambda_.id >= 0) t_.restrict_all(lambda_);
+
+  const auto& topo = t_.topology();
+  level_blocks_.resize(static_cast<std::size_t>(topo.depth()) + 1);
+  for (int k = 0; k <= topo.depth(); ++k)
+    for (std::int32_t blk = 0; blk < topo.level_begin(k + 1); ++blk)
+      if (topo.key(blk).level == k || topo.is_leaf(blk)) level_blocks_[k].push_back(blk);
+  setup_coarse();
+}
+
+Poisson::~Poisson() = default;
+
+int Poisson::depth() const { return t_.topology().depth(); }
+
+MGStats Poisson::solve(const MGParams& params) { return mg_solve(*this, params); }
+
+double Poisson::residual() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  t_.fill_ghosts(a_, five_point);
+  // flux densities on the faces each leaf owns
+  for_each_leaf(t_, [&](std::int32_t b) {
+    const auto o = t_.owned_faces(b);
+    const double* a = t_.cells(a_, b);
+    const double* ax = t_.face_x(alpha_, b);
+    const double* ay = t_.face_y(alpha_, b);
+    double* fx = t_.face_x(flux_, b);
+    double* fy = t_.face_y(flux_, b);
+    const double inv_h = 1.0 / t_.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = o.xbegin; i < o.xend; ++i) {
+        const int f = i + j * (B + 1);
+        fx[f] = ax[f] * (a[i + j * P] - a[i - 1 + j * P]) * inv_h;
+      }
+    for (int j = o.ybegin; j < o.yend; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int f = i + j * B;
+        fy[f] = ay[f] * (a[i + j * P] - a[i + (j - 1) * P]) * inv_h;
+      }
+  });
+  t_.sync_faces(flux_);
+  const bool helmholtz = lambda_.id >= 0;
+  return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
+    const double* a = t_.cells(a_, b);
+    const double* rhs = t_.cells(b_, b);
+    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    const double* fx = t_.face_x(flux_, b);
+    const double* fy = t_.face_y(flux_, b);
+    double* r = t_.cells(r_, b);
+    const double inv_h = 1.0 / t_.h(b);
+    double worst = 0.0;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * P;
+        const double div = (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
+        r[c] = rhs[c] - div - (helmholtz ? lam[c] * a[c] : 0.0);
+        const double m = std::abs(r[c]);
+        worst = (m > worst || std::isnan(m)) ? m : worst;
+      }
+    return worst;
+  });
+}
+
+void Poisson::restrict_residual() { t_.restrict_all(r_); }
+
+void Poisson::relax(int k) {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const bool helmholtz = lambda_.id >= 0;
+  t_.fill_ghosts_truncated(e_, k, five_point);
+  const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
+  const auto n = static_cast<std::int64_t>(blocks.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t m = 0; m < n; ++m) {
+    const std::int32_t b = blocks[m];
+    double* e = t_.cells(e_, b);
+    const double* r = t_.cells(r_, b);
+    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    const double* ax = t_.face_x(alpha_, b);
+    const double* ay = t_.face_y(alpha_, b);
+    const double h2 = t_.h(b) * t_.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * P;
+        const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+        const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+        const double num = aw * e[c - 1] + ae * e[c + 1] + as * e[c - P] + an * e[c + P] - h2 * r[c];
+        const double den = aw + ae + as + an - (helmholtz ? lam[c] * h2 : 0.0);
+        e[c] = num / den;
+      }
+  }
+}
+
+void Poisson::prolong_correction(int k) {
+  // the parents' rings, corners included (bilinear reads the diagonal)
+  t_.fill_ghosts_truncated(e_, k - 1, Halo{1, true});
+  const auto& topo = t_.topology();
+  const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
+#pragma omp parallel for schedule(static)
+  for (std::int32_t b = b0; b < b1; ++b) t_.prolong(e_, b);
+}
+
+void Poisson::apply_correction() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  for_each_leaf(t_, [&](std::int32_t b) {
+    double* a = t_.cells(a_, b);
+    const double* e = t_.cells(e_, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) a[i + j * P] += e[i + j * P];
+  });
+}
+
+// ---- the exact solve on level 0 ----------------------------------------------------------
+
+// The level-0 operator assembled from the same stencil as relax(): the root blocks' cells,
+// neighbours across blocks (periodic sides wrap through the topology), and at a side the
+// homogeneous condition's ghost, which is linear in the mirrored cell (ghost = gamma e).
+void Poisson::setup_coarse() {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const std::int32_t nroot = topo.level_begin(1);
+  const auto cells = static_cast<Eigen::Index>(nroot) * B * B;
+  const auto index = [&](std::int32_t b, int i, int j) { return static_cast<Eigen::Index>(b) * B * B + i + j * B; };
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(static_cast<std::size_t>(cells) * 5);
+  const Domain& d = t_.domain();
+  for (std::int32_t b = 0; b < nroot; ++b) {
+    const double h = t_.h(b), h2 = h * h;
+    const double* ax = t_.face_x(alpha_, b);
+    const double* ay = t_.face_y(alpha_, b);
+    const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+    const std::int32_t* nb = topo.neighbours(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const auto row = index(b, i, j);
+        double diag = lam ? lam[i + j * t_.stride()] : 0.0;
+        // one face: the neighbour cell (di, dj) away, coefficient alpha
+        auto face = [&](int di, int dj, double alpha, int dir, Side side) {
+          int ni = i + di, nj = j + dj;
+          std::int32_t nbk = b;
+          if (ni < 0 || ni >= B || nj < 0 || nj >= B) {
+            nbk = nb[dir];
+            ni = (ni + B) % B;
+            nj = (nj + B) % B;
+          }
+          diag -= alpha / h2;
+          if (nbk >= 0) {
+            entries.emplace_back(row, index(nbk, ni, nj), alpha / h2);
+          } else { // a side: ghost = gamma * this cell
+            const bool vertical = side == Side::left || side == Side::right;
+            const double tc = vertical ? t_.y(b, j) : t_.x(b, i);
+            const double xs = side == Side::left ? d.x0 : d.x0 + d.width();
+            const double ys = side == Side::bottom ? d.y0 : d.y0 + d.height();
+            const double gamma = t_.bc(e_, side).ghost(tc - 0.5 * h, tc + 0.5 * h, 1.0, 0.5 * h, [&](double t) {
+              return vertical ? std::pair{xs, t} : std::pair{t, ys};
+            });
+            diag += gamma * alpha / h2;
+          }
+        };
+        face(-1, 0, ax[i + j * (B + 1)], west, Side::left);
+        face(1, 0, ax[i + 1 + j * (B + 1)], east, Side::right);
+        face(0, -1, ay[i + j * B], south, Side::bottom);
+        face(0, 1, ay[i + (j + 1) * B], north, Side::top);
+        entries.emplace_back(row, row, diag);
+      }
+  }
+  coarse_ = std::make_unique<Coarse>();
+  Eigen::SparseMatrix<double> m(cells, cells);
+  m.setFromTriplets(entries.begin(), entries.end());
+  coarse_->lu.compute(m);
+  if (coarse_->lu.info() != Eigen::Success)
+    throw std::runtime_error("Poisson: the coarsest-level operator is singular (a pure Neumann problem?)");
+  coarse_->rhs.resize(cells);
+}
+
+void Poisson::coarse_solve() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const std::int32_t nroot = t_.topology().level_begin(1);
+  for (std::int32_t b = 0; b < nroot; ++b) {
+    const double* r = t_.cells(r_, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) coarse_->rhs[static_cast<Eigen::Index>(b) * B * B + i + j * B] = r[i + j * P];
+  }
+  coarse_->x = coarse_->lu.solve(coarse_->rhs);
+  for (std::int32_t b = 0; b < nroot; ++b) {
+    double* e = t_.cells(e_, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) e[i + j * P] = coarse_->x[static_cast<Eigen::Index>(b) * B * B + i + j * B];
+  }
+}
+
+} // namespace qf
