@@ -17,6 +17,20 @@ const int west = Topology<2>::direction({-1, 0}), east = Topology<2>::direction(
 const int south = Topology<2>::direction({0, -1}), north = Topology<2>::direction({0, 1});
 constexpr Halo five_point{1, false};
 
+/// The coarse value at a fine cell's position along a coarse face, quadratic through the
+/// coarse cell m and its neighbours m[+-step]; sign is the side of the coarse centre the
+/// fine cell lies on (the fine centre is a quarter of a coarse cell away).
+inline double along_face(const double* m, std::ptrdiff_t step, int sign) {
+  return m[0] + sign * (m[step] - m[-step]) * 0.125 + (m[step] - 2.0 * m[0] + m[-step]) * (1.0 / 32.0);
+}
+
+/// The ghost of a fine cell across a resolution jump, quadratic along the normal through
+/// the fine cells at h/2 (inner) and 3h/2 (next) from the face and the coarse value at h
+/// beyond it, taken at h/2 beyond the face: weights -1/5, 2/3, 8/15.
+inline double jump_ghost(double inner, double next, double coarse) {
+  return -0.2 * next + (2.0 / 3.0) * inner + (8.0 / 15.0) * coarse;
+}
+
 /// a field name not yet taken, derived from `base`
 std::string free_name(const Tree& t, const std::string& base) {
   std::string name = base;
@@ -33,7 +47,8 @@ struct Poisson::Coarse {
 
 Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda)
     : t_(tree), a_(a), b_(b), lambda_(lambda), alpha_(alpha) {
-  if (a.id < 0 || b.id < 0) throw std::invalid_argument("Poisson: the unknown and the right-hand side are required");
+  if (a.id < 0 || b.id < 0)
+    throw std::invalid_argument("Poisson: the unknown and the right-hand side are required");
   const std::string base = t_.name(a);
   r_ = t_.add_scalar(free_name(t_, base + ".residual"));
   e_ = t_.add_scalar(free_name(t_, base + ".correction"));
@@ -84,6 +99,53 @@ double Poisson::residual() {
         fy[f] = ay[f] * (a[i + j * P] - a[i + (j - 1) * P]) * inv_h;
       }
   });
+  // At a resolution jump the fine side's flux uses a ghost that is quadratic along the
+  // normal (through the two fine cells and the coarse value) and along the face (three
+  // coarse cells): the bilinear ghost of the fill is only first order in the gradient there,
+  // which doubles the error next to a jump.
+  for_each_leaf(t_, [&](std::int32_t b) {
+    const std::int32_t* nb = t_.topology().neighbours(b);
+    if (nb[west] != Tree::Topo::missing && nb[east] != Tree::Topo::missing &&
+        nb[south] != Tree::Topo::missing && nb[north] != Tree::Topo::missing)
+      return;
+    const auto& key = t_.topology().key(b);
+    const double* a = t_.cells(a_, b);
+    const double* c = t_.cells(a_, t_.topology().parent(b));
+    const double* ax = t_.face_x(alpha_, b);
+    const double* ay = t_.face_y(alpha_, b);
+    double* fx = t_.face_x(flux_, b);
+    double* fy = t_.face_y(flux_, b);
+    const double inv_h = 1.0 / t_.h(b);
+    const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
+    const auto along = along_face;
+    const auto ghost = jump_ghost;
+    if (nb[west] == Tree::Topo::missing || nb[east] == Tree::Topo::missing)
+      for (int j = 0; j < B; ++j) {
+        const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
+        if (nb[west] == Tree::Topo::missing) {
+          const double g = ghost(a[j * P], a[1 + j * P], along(c + (-1) + cj * P, P, sy));
+          fx[j * (B + 1)] = ax[j * (B + 1)] * (a[j * P] - g) * inv_h;
+        }
+        if (nb[east] == Tree::Topo::missing) {
+          const int ci = (B + ox) >> 1;
+          const double g = ghost(a[B - 1 + j * P], a[B - 2 + j * P], along(c + ci + cj * P, P, sy));
+          fx[B + j * (B + 1)] = ax[B + j * (B + 1)] * (g - a[B - 1 + j * P]) * inv_h;
+        }
+      }
+    if (nb[south] == Tree::Topo::missing || nb[north] == Tree::Topo::missing)
+      for (int i = 0; i < B; ++i) {
+        const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
+        if (nb[south] == Tree::Topo::missing) {
+          const double g = ghost(a[i], a[i + P], along(c + ci - P, 1, sx));
+          fy[i] = ay[i] * (a[i] - g) * inv_h;
+        }
+        if (nb[north] == Tree::Topo::missing) {
+          const int cj = (B + oy) >> 1;
+          const double g = ghost(a[i + (B - 1) * P], a[i + (B - 2) * P], along(c + ci + cj * P, 1, sx));
+          fy[i + B * B] = ay[i + B * B] * (g - a[i + (B - 1) * P]) * inv_h;
+        }
+      }
+  });
   t_.sync_faces(flux_);
   const bool helmholtz = lambda_.id >= 0;
   return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
@@ -98,7 +160,8 @@ double Poisson::residual() {
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P;
-        const double div = (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
+        const double div =
+            (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
         r[c] = rhs[c] - div - (helmholtz ? lam[c] * a[c] : 0.0);
         const double m = std::abs(r[c]);
         worst = (m > worst || std::isnan(m)) ? m : worst;
@@ -113,6 +176,7 @@ void Poisson::relax(int k) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
+  const auto& topo = t_.topology();
   t_.fill_ghosts_truncated(e_, k, five_point);
   const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
   const auto n = static_cast<std::int64_t>(blocks.size());
@@ -125,13 +189,47 @@ void Poisson::relax(int k) {
     const double* ax = t_.face_x(alpha_, b);
     const double* ay = t_.face_y(alpha_, b);
     const double h2 = t_.h(b) * t_.h(b);
+    const std::int32_t* nb = topo.neighbours(b);
+    const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
+    const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
+    if (!(jw || je || js || jn)) {
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          const int c = i + j * P;
+          const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+          const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+          const double num = aw * e[c - 1] + ae * e[c + 1] + as * e[c - P] + an * e[c + P] - h2 * r[c];
+          const double den = aw + ae + as + an - (helmholtz ? lam[c] * h2 : 0.0);
+          e[c] = num / den;
+        }
+      continue;
+    }
+    // next to a jump: the face's ghost is jump_ghost(inner, next, coarse), taken implicitly
+    // in the inner cell (its weight 2/3 moves to the diagonal)
+    const auto& key = topo.key(b);
+    const double* cp = t_.cells(e_, topo.parent(b));
+    const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P;
-        const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
-        const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
-        const double num = aw * e[c - 1] + ae * e[c + 1] + as * e[c - P] + an * e[c + P] - h2 * r[c];
-        const double den = aw + ae + as + an - (helmholtz ? lam[c] * h2 : 0.0);
+        double num = -h2 * r[c], den = -(helmholtz ? lam[c] * h2 : 0.0);
+        auto face = [&](double alpha, bool jump, double neighbour, double next, const double* coarse,
+                        std::ptrdiff_t step, int sign) {
+          if (!jump) {
+            num += alpha * neighbour;
+            den += alpha;
+          } else {
+            num += alpha * (-0.2 * next + (8.0 / 15.0) * along_face(coarse, step, sign));
+            den += alpha / 3.0;
+          }
+        };
+        const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
+        const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
+        face(ax[i + j * (B + 1)], jw && i == 0, e[c - 1], e[c + 1], cp - 1 + cj * P, P, sy);
+        face(ax[i + 1 + j * (B + 1)], je && i == B - 1, e[c + 1], e[c - 1], cp + ((B + ox) >> 1) + cj * P, P,
+             sy);
+        face(ay[i + j * B], js && j == 0, e[c - P], e[c + P], cp + ci - P, 1, sx);
+        face(ay[i + (j + 1) * B], jn && j == B - 1, e[c + P], e[c - P], cp + ci + ((B + oy) >> 1) * P, 1, sx);
         e[c] = num / den;
       }
   }
@@ -167,7 +265,9 @@ void Poisson::setup_coarse() {
   const int B = t_.block_size();
   const std::int32_t nroot = topo.level_begin(1);
   const auto cells = static_cast<Eigen::Index>(nroot) * B * B;
-  const auto index = [&](std::int32_t b, int i, int j) { return static_cast<Eigen::Index>(b) * B * B + i + j * B; };
+  const auto index = [&](std::int32_t b, int i, int j) {
+    return static_cast<Eigen::Index>(b) * B * B + i + j * B;
+  };
   std::vector<Eigen::Triplet<double>> entries;
   entries.reserve(static_cast<std::size_t>(cells) * 5);
   const Domain& d = t_.domain();
@@ -198,9 +298,10 @@ void Poisson::setup_coarse() {
             const double tc = vertical ? t_.y(b, j) : t_.x(b, i);
             const double xs = side == Side::left ? d.x0 : d.x0 + d.width();
             const double ys = side == Side::bottom ? d.y0 : d.y0 + d.height();
-            const double gamma = t_.bc(e_, side).ghost(tc - 0.5 * h, tc + 0.5 * h, 1.0, 0.5 * h, [&](double t) {
-              return vertical ? std::pair{xs, t} : std::pair{t, ys};
-            });
+            const double gamma =
+                t_.bc(e_, side).ghost(tc - 0.5 * h, tc + 0.5 * h, 1.0, 0.5 * h, [&](double t) {
+                  return vertical ? std::pair{xs, t} : std::pair{t, ys};
+                });
             diag += gamma * alpha / h2;
           }
         };
@@ -227,7 +328,8 @@ void Poisson::coarse_solve() {
   for (std::int32_t b = 0; b < nroot; ++b) {
     const double* r = t_.cells(r_, b);
     for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) coarse_->rhs[static_cast<Eigen::Index>(b) * B * B + i + j * B] = r[i + j * P];
+      for (int i = 0; i < B; ++i)
+        coarse_->rhs[static_cast<Eigen::Index>(b) * B * B + i + j * B] = r[i + j * P];
   }
   coarse_->x = coarse_->lu.solve(coarse_->rhs);
   for (std::int32_t b = 0; b < nroot; ++b) {

@@ -41,14 +41,14 @@ struct MGStats {
   bool converged = false; ///< false: the cycle cap was reached first (or a NaN appeared)
 };
 
-template <class Problem>
-MGStats mg_solve(Problem& p, const MGParams& params) {
+template <class Problem> MGStats mg_solve(Problem& p, const MGParams& params) {
   const auto start = std::chrono::steady_clock::now();
   MGStats st;
   double res = p.residual();
   st.residual_before = res;
   const double target = params.relative ? params.tolerance * res : params.tolerance;
-  while (std::isfinite(res) && (res > target || st.cycles < params.min_cycles) && st.cycles < params.max_cycles) {
+  while (std::isfinite(res) && (res > target || st.cycles < params.min_cycles) &&
+         st.cycles < params.max_cycles) {
     p.restrict_residual();
     p.coarse_solve();
     for (int k = 1; k <= p.depth(); ++k) {
