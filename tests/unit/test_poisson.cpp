@@ -30,7 +30,10 @@ struct Solved {
 
 /// Solve lap a = f on [-0.5, 0.5]^2, Dirichlet data from `exact`, the tree refined uniformly
 /// to `level` (or, with `inner` > level, to `inner` inside a circle of radius 0.25).
-Solved solve(int level, const Fn& exact, const Fn& f, int inner = 0, qf::MGParams params = {}) {
+using BCSetup = std::function<void(qf::Tree&, qf::Scalar)>;
+
+Solved solve(int level, const Fn& exact, const Fn& f, int inner = 0, qf::MGParams params = {},
+             const BCSetup& boundary = {}) {
   const int top = std::max(level, inner);
   auto owned = std::make_unique<qf::Tree>(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, qf::TreeOptions{8, top});
   qf::Tree& t = *owned;
@@ -49,6 +52,7 @@ Solved solve(int level, const Fn& exact, const Fn& f, int inner = 0, qf::MGParam
       for (int i = 0; i < 8; ++i) t.at(b, blk, i, j) = f(t.x(blk, i), t.y(blk, j));
   for (auto side : {Side::left, Side::right, Side::bottom, Side::top})
     t.set_bc(a, side, qf::dirichlet(exact));
+  if (boundary) boundary(t, a);
   qf::Poisson poisson(t, a, b);
   Solved run;
   run.stats = poisson.solve(params);
@@ -90,18 +94,29 @@ TEST(Poisson, CosineUniformErrorAndOrder) {
 }
 
 TEST(Poisson, SineNonZeroBoundaryAndSegmentsAreSecondOrder) {
-  const Fn exact = [](double x, double y) { return std::sin(3 * pi * x) * std::sin(3 * pi * y); };
-  const Fn rhs = [](double x, double y) {
-    return -18 * pi * pi * std::sin(3 * pi * x) * std::sin(3 * pi * y);
+  const Fn exact = [](double x, double y) { return std::sin(3 * pi * x + 0.4) * std::sin(3 * pi * y + 0.7); };
+  const Fn rhs = [&](double x, double y) { return -18 * pi * pi * exact(x, y); };
+  // the bottom: Neumann (outward derivative -da/dy) except a Dirichlet segment whose edges
+  // fall inside coarse cells; the other sides Dirichlet
+  const BCSetup segment = [&](qf::Tree& t, qf::Scalar a) {
+    t.set_bc(a, Side::bottom, qf::neumann([](double x, double y) {
+               return -3 * pi * std::sin(3 * pi * x + 0.4) * std::cos(3 * pi * y + 0.7);
+             }));
+    t.set_bc(a, Side::bottom, -0.2 + 1e-3, 0.15 + 2e-3, qf::dirichlet(exact));
   };
-  double previous = 0.0;
-  for (int level = 6; level <= 8; ++level) {
-    const auto run = solve(level, exact, rhs);
-    EXPECT_TRUE(run.stats.converged);
-    if (previous > 0) {
-      EXPECT_NEAR(std::log2(previous / run.max_error), 2.0, 0.1) << "level " << level;
+  for (const bool with_segment : {false, true}) {
+    double previous = 0.0;
+    for (int level = 6; level <= 8; ++level) {
+      const auto run = solve(level, exact, rhs, 0, {}, with_segment ? segment : BCSetup{});
+      EXPECT_TRUE(run.stats.converged);
+      if (previous > 0) {
+        const double order = std::log2(previous / run.max_error);
+        std::printf("%s level %d: error %.4e, order %.3f\n", with_segment ? "segment" : "dirichlet", level,
+                    run.max_error, order);
+        EXPECT_NEAR(order, 2.0, 0.1) << (with_segment ? "segment" : "dirichlet") << " level " << level;
+      }
+      previous = run.max_error;
     }
-    previous = run.max_error;
   }
 }
 
