@@ -6,3 +6,7 @@ target_link_libraries(bench_tree PRIVATE quadflow::quadflow nlohmann_json::nlohm
 add_executable(bench_kernels bench_kernels.cpp)
 target_link_libraries(bench_kernels PRIVATE quadflow::quadflow benchmark::benchmark
                                             $<BUILD_INTERFACE:quadflow_build_options>)
+
+add_executable(bench_poisson bench_poisson.cpp)
+target_link_libraries(bench_poisson PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
+                                            $<BUILD_INTERFACE:quadflow_build_options>)

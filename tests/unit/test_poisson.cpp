@@ -5,9 +5,11 @@
 #include <quadflow/tree/iterate.hpp>
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -223,4 +225,18 @@ TEST(Poisson, ResidualReductionIsGridIndependent) {
     EXPECT_LE(run.stats.cycles, 12) << "level " << level;
     EXPECT_LE(run.stats.residual_after, 1e-8 * run.stats.residual_before);
   }
+}
+
+TEST(Poisson, SameBitsOnOneAndTwoThreads) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto one = solve(6, cos_exact, cos_rhs, 8);
+  omp_set_num_threads(2);
+  const auto two = solve(6, cos_exact, cos_rhs, 8);
+  omp_set_num_threads(threads);
+  ASSERT_EQ(one.stats.cycles, two.stats.cycles);
+  const auto& x = one.tree->data(one.a);
+  const auto& y = two.tree->data(two.a);
+  ASSERT_EQ(x.size(), y.size());
+  EXPECT_EQ(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)), 0);
 }
