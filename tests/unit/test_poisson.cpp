@@ -2,6 +2,9 @@
 // reduction per V-cycle independent of the grid, adaptive trees, and agreement with a direct
 // sparse solve of the same discrete operator.
 #include <quadflow/solvers/poisson.hpp>
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
 #include <quadflow/tree/iterate.hpp>
 
 #include <gtest/gtest.h>
@@ -239,4 +242,80 @@ TEST(Poisson, SameBitsOnOneAndTwoThreads) {
   const auto& y = two.tree->data(two.a);
   ASSERT_EQ(x.size(), y.size());
   EXPECT_EQ(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)), 0);
+}
+
+TEST(Poisson, MatchesADirectSolveOfTheSameOperator) {
+  // Small trees, uniform and adaptive: the operator A (and the boundary terms c) of
+  // residual(a) = b - A a - c are probed column by column, A a = b - c is solved with Eigen's
+  // sparse LU, and the multigrid solution must agree to 1e-10.
+  for (const int inner : {0, 6}) {
+    qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 2, 1}, {4, 6});
+    for (;;) {
+      const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
+        const int l = t.level(b);
+        const bool in = std::hypot(t.x(b, i) - 0.4, t.y(b, j) - 0.1) < 0.2;
+        return l < 4 || (in && l < inner) ? Decision::refine : Decision::keep;
+      });
+      if (st.refined == 0) break;
+    }
+    auto a = t.add_scalar("a");
+    auto b = t.add_scalar("b");
+    auto lambda = t.add_scalar("lambda");
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) {
+          t.at(b, blk, i, j) = std::sin(4 * t.x(blk, i)) + t.y(blk, j);
+          t.at(lambda, blk, i, j) = -1.0 - t.x(blk, i) * t.x(blk, i);
+        }
+    t.set_bc(a, Side::left, qf::dirichlet([](double, double y) { return y; }));
+    t.set_bc(a, Side::bottom, qf::neumann(0.5));
+    t.set_bc(a, Side::bottom, 0.1, 0.6, qf::dirichlet(1.0));
+    qf::Poisson poisson(t, a, b, {}, lambda);
+
+    std::vector<std::pair<std::int32_t, int>> cells; // (block, i + 4 j)
+    for (const auto blk : t.leaves())
+      for (int c = 0; c < 16; ++c) cells.push_back({blk, c});
+    const auto n = static_cast<Eigen::Index>(cells.size());
+    ASSERT_LT(n, 4000);
+    auto set = [&](const Eigen::VectorXd& v) {
+      for (Eigen::Index k = 0; k < n; ++k)
+        t.at(a, cells[k].first, cells[k].second % 4, cells[k].second / 4) = v[k];
+    };
+    auto residual = [&] {
+      poisson.residual();
+      Eigen::VectorXd r(n);
+      for (Eigen::Index k = 0; k < n; ++k)
+        r[k] = t.at(poisson.residual_field(), cells[k].first, cells[k].second % 4, cells[k].second / 4);
+      return r;
+    };
+    set(Eigen::VectorXd::Zero(n));
+    const Eigen::VectorXd r0 = residual(); // b - c
+    std::vector<Eigen::Triplet<double>> entries;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      Eigen::VectorXd unit = Eigen::VectorXd::Zero(n);
+      unit[k] = 1.0;
+      set(unit);
+      const Eigen::VectorXd column = r0 - residual();
+      for (Eigen::Index m = 0; m < n; ++m)
+        if (column[m] != 0.0) entries.emplace_back(m, k, column[m]);
+    }
+    Eigen::SparseMatrix<double> A(n, n);
+    A.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(A);
+    ASSERT_EQ(lu.info(), Eigen::Success);
+    const Eigen::VectorXd direct = lu.solve(r0);
+
+    set(Eigen::VectorXd::Zero(n));
+    qf::MGParams params;
+    params.tolerance = 1e-14;
+    params.max_cycles = 40;
+    const auto st = poisson.solve(params);
+    double worst = 0.0, scale = direct.cwiseAbs().maxCoeff();
+    for (Eigen::Index k = 0; k < n; ++k)
+      worst = std::max(
+          worst, std::abs(t.at(a, cells[k].first, cells[k].second % 4, cells[k].second / 4) - direct[k]));
+    std::printf("%s: %lld cells, %d cycles, |multigrid - direct| = %.3e (solution scale %.3f)\n",
+                inner ? "adaptive" : "uniform", static_cast<long long>(n), st.cycles, worst, scale);
+    EXPECT_LT(worst, 1e-10 * std::max(1.0, scale));
+  }
 }
