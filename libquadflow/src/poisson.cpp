@@ -61,6 +61,24 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
   t_.sync_faces(alpha_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
 
+  // singular: no Dirichlet piece on any side that takes conditions, and no lambda
+  singular_ = true;
+  const Domain& dom = t_.domain();
+  for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) {
+    if (normal_direction(side) == 0 ? dom.periodic_x : dom.periodic_y) continue;
+    for (const auto& piece : t_.bc(a_, side).pieces())
+      if (piece.bc.type == BCType::dirichlet) singular_ = false;
+  }
+  if (lambda_.id >= 0 && max_over_leaves(t_, scratch_, [&](std::int32_t blk) {
+                           const double* l = t_.cells(lambda_, blk);
+                           double m = 0.0;
+                           for (int j = 0; j < t_.block_size(); ++j)
+                             for (int i = 0; i < t_.block_size(); ++i)
+                               m = std::max(m, std::abs(l[i + j * t_.stride()]));
+                           return m;
+                         }) > 0.0)
+    singular_ = false;
+
   const auto& topo = t_.topology();
   level_blocks_.resize(static_cast<std::size_t>(topo.depth()) + 1);
   for (int k = 0; k <= topo.depth(); ++k)
@@ -73,7 +91,20 @@ Poisson::~Poisson() = default;
 
 int Poisson::depth() const { return t_.topology().depth(); }
 
-MGStats Poisson::solve(const MGParams& params) { return mg_solve(*this, params); }
+MGStats Poisson::solve(const MGParams& params) {
+  const auto st = mg_solve(*this, params);
+  if (singular_) { // fix the free constant: a has zero mean over the domain
+    const double mean = integral(t_, a_, scratch_) / (t_.domain().width() * t_.domain().height());
+    const int B = t_.block_size();
+    const auto P = t_.stride();
+    for_each_leaf(t_, [&](std::int32_t b) {
+      double* a = t_.cells(a_, b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) a[i + j * P] -= mean;
+    });
+  }
+  return st;
+}
 
 double Poisson::residual() {
   const int B = t_.block_size();
@@ -312,13 +343,23 @@ void Poisson::setup_coarse() {
         entries.emplace_back(row, row, diag);
       }
   }
+  // Pure Neumann (or periodic) without lambda: the operator's null space is the constants.
+  // The system is bordered with the mean: [A 1; 1^T 0] [e; mu] = [r; 0], which gives the
+  // zero-mean correction, mu taking up what is incompatible in r (round-off, for a
+  // compatible right-hand side).
+  const Eigen::Index size = singular_ ? cells + 1 : cells;
+  if (singular_)
+    for (Eigen::Index k = 0; k < cells; ++k) {
+      entries.emplace_back(k, cells, 1.0);
+      entries.emplace_back(cells, k, 1.0);
+    }
   coarse_ = std::make_unique<Coarse>();
-  Eigen::SparseMatrix<double> m(cells, cells);
+  Eigen::SparseMatrix<double> m(size, size);
   m.setFromTriplets(entries.begin(), entries.end());
   coarse_->lu.compute(m);
   if (coarse_->lu.info() != Eigen::Success)
-    throw std::runtime_error("Poisson: the coarsest-level operator is singular (a pure Neumann problem?)");
-  coarse_->rhs.resize(cells);
+    throw std::runtime_error("Poisson: the coarsest-level operator could not be factorised");
+  coarse_->rhs = Eigen::VectorXd::Zero(size);
 }
 
 void Poisson::coarse_solve() {

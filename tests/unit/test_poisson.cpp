@@ -319,3 +319,48 @@ TEST(Poisson, MatchesADirectSolveOfTheSameOperator) {
     EXPECT_LT(worst, 1e-10 * std::max(1.0, scale));
   }
 }
+
+TEST(Poisson, PureNeumannWithACompatibleRightHandSideConverges) {
+  // a = cos(2 pi x) cos(2 pi y): zero normal derivative on every side, zero mean
+  const Fn exact = [](double x, double y) { return std::cos(2 * pi * x) * std::cos(2 * pi * y); };
+  for (const bool periodic : {false, true}) {
+    double previous = 0.0;
+    for (int level = 6; level <= 7; ++level) {
+      qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, periodic, periodic}, {8, level + 1});
+      for (;;) {
+        const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
+          const bool in = std::hypot(t.x(b, i) - 0.1, t.y(b, j)) < 0.2;
+          return t.level(b) < level || (in && t.level(b) <= level) ? Decision::refine : Decision::keep;
+        });
+        if (st.refined == 0) break;
+      }
+      auto a = t.add_scalar("a");
+      auto b = t.add_scalar("b");
+      for (const auto blk : t.leaves())
+        for (int j = 0; j < 8; ++j)
+          for (int i = 0; i < 8; ++i) t.at(b, blk, i, j) = -8 * pi * pi * exact(t.x(blk, i), t.y(blk, j));
+      // make it compatible discretely: zero integral
+      std::vector<double> scratch;
+      const double mean = qf::integral(t, b, scratch);
+      for (const auto blk : t.leaves())
+        for (int j = 0; j < 8; ++j)
+          for (int i = 0; i < 8; ++i) t.at(b, blk, i, j) -= mean;
+      qf::Poisson poisson(t, a, b); // the default conditions: homogeneous Neumann
+      const auto st = poisson.solve();
+      EXPECT_TRUE(st.converged) << "periodic " << periodic;
+      EXPECT_LE(st.cycles, 12);
+      EXPECT_NEAR(qf::integral(t, a, scratch), 0.0, 1e-12);
+      double err = 0.0;
+      for (const auto blk : t.leaves())
+        for (int j = 0; j < 8; ++j)
+          for (int i = 0; i < 8; ++i)
+            err = std::max(err, std::abs(t.at(a, blk, i, j) - exact(t.x(blk, i), t.y(blk, j))));
+      std::printf("%s level %d: %d cycles, error %.3e\n", periodic ? "periodic" : "neumann", level, st.cycles,
+                  err);
+      if (previous > 0) {
+        EXPECT_GT(std::log2(previous / err), 1.8);
+      }
+      previous = err;
+    }
+  }
+}

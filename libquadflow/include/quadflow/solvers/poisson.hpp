@@ -17,6 +17,10 @@
 // Level 0, the root blocks' grid, is solved directly (Eigen's sparse LU, factorised once).
 // The correction obeys the homogeneous version of a's boundary conditions.
 //
+// Pure Neumann (or periodic) problems without lambda need a compatible right-hand side (zero
+// integral); the coarsest level is then solved for the zero-mean correction and the
+// solution is returned with zero mean.
+//
 // The unknown's boundary conditions are a's (set on the tree); alpha may be omitted (1)
 // and lambda too (0). sync_faces is applied to alpha, so its copies on shared faces and on
 // refined blocks follow its owners'.
@@ -37,7 +41,8 @@ public:
   Poisson(const Poisson&) = delete;
   Poisson& operator=(const Poisson&) = delete;
 
-  /// Multigrid V-cycles until the residual's max norm meets the tolerance or the cap.
+  /// Multigrid V-cycles until the residual's max norm meets the tolerance or the cap
+  /// (MGStats::converged false: the caller decides what that means).
   MGStats solve(const MGParams& params = {});
 
   /// The residual b - (div(alpha grad a) + lambda a) on the leaves, into residual_field();
@@ -62,6 +67,7 @@ private:
   FaceVector alpha_, flux_;
   std::vector<std::vector<std::int32_t>> level_blocks_; // the blocks of each level's grid
   std::unique_ptr<Coarse> coarse_;
+  bool singular_ = false; // pure Neumann or periodic without lambda: a is fixed to zero mean
   std::vector<double> scratch_;
 };
 
