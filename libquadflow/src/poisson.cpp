@@ -208,7 +208,7 @@ void Poisson::relax(int k) {
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
   const auto& topo = t_.topology();
-  t_.fill_ghosts_truncated(e_, k, five_point);
+  t_.fill_ghosts(e_, t_.cut_plan(k), five_point);
   const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
   const auto n = static_cast<std::int64_t>(blocks.size());
 #pragma omp parallel for schedule(static)
@@ -268,7 +268,7 @@ void Poisson::relax(int k) {
 
 void Poisson::prolong_correction(int k) {
   // the parents' rings, corners included (bilinear reads the diagonal)
-  t_.fill_ghosts_truncated(e_, k - 1, Halo{1, true});
+  t_.fill_ghosts(e_, t_.cut_plan(k - 1), Halo{1, true});
   const auto& topo = t_.topology();
   const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
 #pragma omp parallel for schedule(static)

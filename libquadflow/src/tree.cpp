@@ -77,9 +77,8 @@ FaceVector Tree::find_face_vector(const std::string& name) const {
 
 std::size_t Tree::memory_bytes() const {
   std::size_t bytes = sizeof(*this) + topo_.memory_bytes() + h_.capacity() * sizeof(double) +
-                      owned_.capacity() * sizeof(OwnedFaces) +
-                      (fill_order_.capacity() + restrict_order_.capacity()) * sizeof(std::int32_t) +
-                      (fill_levels_.capacity() + restrict_levels_.capacity()) * sizeof(std::size_t);
+                      owned_.capacity() * sizeof(OwnedFaces) + plan_.bytes();
+  for (const auto& p : cut_plans_) bytes += p.bytes();
   for (const auto& f : cells_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
   for (const auto& f : faces_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
   return bytes;
@@ -111,46 +110,66 @@ void Tree::derive_caches() {
     owned_[b] = {xb, xe, yb, ye};
   }
 
-  // Which rings fill_ghosts fills: the leaves', and the parents' of every block whose ring
-  // is prolonged somewhere (a missing neighbour), transitively.
-  std::vector<char> fill(n, 0), restrict(n, 0);
-  for (const auto b : leaves()) fill[b] = 1;
-  for (std::int32_t b = blocks() - 1; b >= 0; --b) {
+  plan_ = plan_fill(topo_.depth());
+  cut_plans_.clear();
+}
+
+// The plan for the tree cut at level k (its leaves: the blocks of level k and the leaves
+// coarser than k; k = depth gives the tree itself).
+//   Which rings to fill: the cut leaves', and the parents' of every block whose ring is
+//   prolonged somewhere (a missing neighbour), transitively.
+//   Which refined blocks to restrict: refined (below the cut) neighbours of those (copied
+//   from) and refined blocks among them (whose interior the prolongation reads). Each is
+//   restricted from its children as they stand, without restricting its refined children
+//   first: by the 2:1 balance the cells a ring reads lie over children that are leaves (a
+//   refined child there would put leaves two levels apart), so deeper restriction would only
+//   pay for values nobody reads. Tree.FillGhostsReadsOnlyWhatItRestricts checks this with NaN
+//   planted in every unrestricted refined block.
+Tree::FillPlan Tree::plan_fill(int k) const {
+  const auto n = static_cast<std::size_t>(topo_.level_begin(k + 1));
+  FillPlan plan;
+  plan.leaf.assign(n, 0);
+  for (std::size_t b = 0; b < n; ++b)
+    plan.leaf[b] =
+        topo_.key(static_cast<std::int32_t>(b)).level == k || topo_.is_leaf(static_cast<std::int32_t>(b));
+  std::vector<char> fill(plan.leaf), restrict(n, 0);
+  for (auto b = static_cast<std::int32_t>(n) - 1; b >= 0; --b) {
     if (!fill[b]) continue;
     for (int d = 0; d < Topo::neighbourhood; ++d)
       if (d != Topo::self && topo_.neighbour(b, d) == Topo::missing) fill[topo_.parent(b)] = 1;
   }
-  // Which refined blocks they read: refined neighbours (copied from) and refined blocks of
-  // the fill set (whose interior the prolongation reads). Each is restricted from its
-  // children as they stand, without restricting its refined children first: by the 2:1
-  // balance the cells a ring reads lie over children that are leaves (a refined child there
-  // would put leaves two levels apart), so deeper restriction would only pay for values
-  // nobody reads. Tree.FillGhostsReadsOnlyWhatItRestricts checks this with NaN planted in
-  // every unrestricted refined block.
-  for (std::int32_t b = 0; b < blocks(); ++b) {
+  for (std::size_t b = 0; b < n; ++b) {
     if (!fill[b]) continue;
-    if (!topo_.is_leaf(b)) restrict[b] = 1;
+    if (!plan.leaf[b]) restrict[b] = 1;
     for (int d = 0; d < Topo::neighbourhood; ++d) {
-      const auto nb = topo_.neighbour(b, d);
-      if (nb >= 0 && !topo_.is_leaf(nb)) restrict[nb] = 1;
+      const auto nb = topo_.neighbour(static_cast<std::int32_t>(b), d);
+      if (nb >= 0 && !plan.leaf[static_cast<std::size_t>(nb)]) restrict[static_cast<std::size_t>(nb)] = 1;
     }
   }
-  fill_order_.clear();
-  restrict_order_.clear();
-  for (std::int32_t b = 0; b < blocks(); ++b)
-    if (fill[b]) fill_order_.push_back(b);
-  for (std::int32_t b = blocks() - 1; b >= 0; --b)
-    if (restrict[b]) restrict_order_.push_back(b);
+  for (std::size_t b = 0; b < n; ++b)
+    if (fill[b]) plan.fill_order.push_back(static_cast<std::int32_t>(b));
+  for (std::size_t b = n; b-- > 0;)
+    if (restrict[b]) plan.restrict_order.push_back(static_cast<std::int32_t>(b));
   // where each level starts in the two orders
   auto levels = [&](const std::vector<std::int32_t>& order, std::vector<std::size_t>& begin) {
     begin.assign(1, 0);
-    for (std::size_t k = 1; k < order.size(); ++k)
-      if (topo_.key(order[k]).level != topo_.key(order[k - 1]).level) begin.push_back(k);
+    for (std::size_t m = 1; m < order.size(); ++m)
+      if (topo_.key(order[m]).level != topo_.key(order[m - 1]).level) begin.push_back(m);
     begin.push_back(order.size());
     if (order.empty()) begin.assign(1, 0);
   };
-  levels(fill_order_, fill_levels_);
-  levels(restrict_order_, restrict_levels_);
+  levels(plan.fill_order, plan.fill_levels);
+  levels(plan.restrict_order, plan.restrict_levels);
+  return plan;
+}
+
+const Tree::FillPlan& Tree::cut_plan(int k) const {
+  if (k < 0 || k > topo_.depth()) throw std::invalid_argument("Tree::cut_plan: level out of range");
+  if (cut_plans_.size() != static_cast<std::size_t>(topo_.depth()) + 1)
+    cut_plans_.assign(topo_.depth() + 1, {});
+  auto& plan = cut_plans_[static_cast<std::size_t>(k)];
+  if (plan.leaf.empty()) plan = plan_fill(k);
+  return plan;
 }
 
 // ---- restriction and prolongation --------------------------------------------------------
@@ -311,40 +330,27 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
 // cells and reads its children's; its ring fill writes only its ring and reads same-level
 // interiors and its parent's ring, finished one level up. No reduction, so the bits do not
 // depend on the thread count.
-void Tree::fill_ghosts(Scalar f, Halo halo) {
+void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo) {
   if (halo.depth < 1 || halo.depth > G)
     throw std::invalid_argument("Tree::fill_ghosts: halo depth " + std::to_string(halo.depth) +
                                 " not in [1, 2]");
-  for (std::size_t l = 0; l + 1 < restrict_levels_.size(); ++l) {
-    const auto b0 = static_cast<std::int64_t>(restrict_levels_[l]);
-    const auto b1 = static_cast<std::int64_t>(restrict_levels_[l + 1]);
+  for (std::size_t l = 0; l + 1 < plan.restrict_levels.size(); ++l) {
+    const auto b0 = static_cast<std::int64_t>(plan.restrict_levels[l]);
+    const auto b1 = static_cast<std::int64_t>(plan.restrict_levels[l + 1]);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int64_t n = b0; n < b1; ++n) restrict_block(f, restrict_order_[n]);
+    for (std::int64_t n = b0; n < b1; ++n) restrict_block(f, plan.restrict_order[n]);
   }
-  // refined blocks of the fill set are prolonged from: their corners are always read
+  // blocks of the fill set below the cut are prolonged from: their corners are always read
   const Halo inner{halo.depth, true};
-  for (std::size_t l = 0; l + 1 < fill_levels_.size(); ++l) {
-    const auto b0 = static_cast<std::int64_t>(fill_levels_[l]),
-               b1 = static_cast<std::int64_t>(fill_levels_[l + 1]);
+  for (std::size_t l = 0; l + 1 < plan.fill_levels.size(); ++l) {
+    const auto b0 = static_cast<std::int64_t>(plan.fill_levels[l]);
+    const auto b1 = static_cast<std::int64_t>(plan.fill_levels[l + 1]);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
     for (std::int64_t n = b0; n < b1; ++n) {
-      const auto b = fill_order_[n];
-      fill_block_ghosts(f, b, topo_.is_leaf(b) ? halo : inner);
+      const auto b = plan.fill_order[n];
+      fill_block_ghosts(f, b, plan.leaf[static_cast<std::size_t>(b)] ? halo : inner);
     }
   }
-}
-
-void Tree::fill_ghosts_truncated(Scalar f, int k, Halo halo) {
-  for (int l = k - 1; l >= 0; --l) {
-    const std::int32_t b0 = topo_.level_begin(l), b1 = topo_.level_begin(l + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int32_t b = b0; b < b1; ++b)
-      if (!topo_.is_leaf(b)) restrict_block(f, b);
-  }
-  // coarser levels whole (their rings are prolonged from), then level k
-  const Halo inner{halo.depth, true};
-  for (int l = 0; l < k; ++l) fill_ghosts_level(f, l, inner);
-  fill_ghosts_level(f, k, halo);
 }
 
 void Tree::fill_ghosts_level(Scalar f, int k, Halo halo) {

@@ -195,15 +195,27 @@ public:
   /// Give every leaf block's ghost ring its values, restricting and prolonging only what
   /// those values depend on: refined blocks then hold their children's restriction only
   /// where a leaf's ring reads them (restrict_all gives them all of it).
-  void fill_ghosts(Scalar f, Halo halo = {});
+  void fill_ghosts(Scalar f, Halo halo = {}) { fill_ghosts(f, plan_, halo); }
   void fill_ghosts(std::span<const Scalar> fs, Halo halo = {}) {
     for (auto f : fs) fill_ghosts(f, halo);
   }
-  /// Fill the rings of the tree cut at tree level k, whose leaves are the blocks of level k
-  /// and the leaves coarser than k (the multigrid's level-k grid): refined blocks coarser
-  /// than k are restricted from their children first, the blocks of level k hold values of
-  /// their own.
-  void fill_ghosts_truncated(Scalar f, int k, Halo halo = {});
+  /// What a ghost fill does, for the tree cut at some level (the cut's leaves: its blocks
+  /// of that level and the leaves coarser, the multigrid's level grid): which rings to fill,
+  /// coarse first, and which refined blocks to restrict first, fine first.
+  struct FillPlan {
+    std::vector<std::int32_t> restrict_order, fill_order;
+    std::vector<std::size_t> restrict_levels, fill_levels; // where each level starts in them
+    std::vector<char> leaf;                                // per block: a leaf of the cut
+    std::size_t bytes() const {
+      return (restrict_order.capacity() + fill_order.capacity()) * sizeof(std::int32_t) +
+             (restrict_levels.capacity() + fill_levels.capacity()) * sizeof(std::size_t) + leaf.capacity();
+    }
+  };
+  /// The plan of the tree cut at tree level k (made on first use, kept until the next
+  /// adaptation; call it from one thread).
+  const FillPlan& cut_plan(int k) const;
+  /// Fill the rings of the cut's leaves as `plan` says (fill_ghosts(f) uses the tree's own).
+  void fill_ghosts(Scalar f, const FillPlan& plan, Halo halo = {});
   /// Fill the ghost rings of every block of tree level k, assuming the blocks of level k
   /// and the rings of level k - 1 hold their values (the multigrid's per-level fill).
   void fill_ghosts_level(Scalar f, int k, Halo halo = {});
@@ -241,6 +253,7 @@ private:
   };
 
   void derive_caches();
+  FillPlan plan_fill(int k) const;
   SideBC& side_bc(Scalar f, Side s);
   void prolong_block(Scalar f, std::int32_t b);
   void prolong_block_faces(FaceVector f, std::int32_t b);
@@ -257,10 +270,9 @@ private:
   std::vector<double> h_; // cell size per tree level
   std::vector<CellField> cells_;
   std::vector<FaceField> faces_;
-  std::vector<OwnedFaces> owned_;            // per block (meaningful for leaves)
-  std::vector<std::int32_t> fill_order_;     // blocks whose rings fill_ghosts fills, coarse first
-  std::vector<std::int32_t> restrict_order_; // refined blocks whose values those rings read, fine first
-  std::vector<std::size_t> fill_levels_, restrict_levels_; // where each level starts in them
+  std::vector<OwnedFaces> owned_;           // per block (meaningful for leaves)
+  FillPlan plan_;                           // the fill of the leaves' rings
+  mutable std::vector<FillPlan> cut_plans_; // per cut level, made on demand
 };
 
 template <class F> AdaptStats Tree::adapt_cells(F&& decide) {
