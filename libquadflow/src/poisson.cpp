@@ -7,6 +7,8 @@
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -106,14 +108,16 @@ MGStats Poisson::solve(const MGParams& params) {
   return st;
 }
 
-double Poisson::residual() {
+double Poisson::residual() { return residual_of(a_, b_, r_); }
+
+double Poisson::residual_of(Scalar u, Scalar rhs_field, Scalar out) {
   const int B = t_.block_size();
   const auto P = t_.stride();
-  t_.fill_ghosts(a_, five_point);
+  t_.fill_ghosts(u, five_point);
   // flux densities on the faces each leaf owns
   for_each_leaf(t_, [&](std::int32_t b) {
     const auto o = t_.owned_faces(b);
-    const double* a = t_.cells(a_, b);
+    const double* a = t_.cells(u, b);
     const double* ax = t_.face_x(alpha_, b);
     const double* ay = t_.face_y(alpha_, b);
     double* fx = t_.face_x(flux_, b);
@@ -140,8 +144,8 @@ double Poisson::residual() {
         nb[south] != Tree::Topo::missing && nb[north] != Tree::Topo::missing)
       return;
     const auto& key = t_.topology().key(b);
-    const double* a = t_.cells(a_, b);
-    const double* c = t_.cells(a_, t_.topology().parent(b));
+    const double* a = t_.cells(u, b);
+    const double* c = t_.cells(u, t_.topology().parent(b));
     const double* ax = t_.face_x(alpha_, b);
     const double* ay = t_.face_y(alpha_, b);
     double* fx = t_.face_x(flux_, b);
@@ -180,12 +184,12 @@ double Poisson::residual() {
   t_.sync_faces(flux_);
   const bool helmholtz = lambda_.id >= 0;
   return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    const double* a = t_.cells(a_, b);
-    const double* rhs = t_.cells(b_, b);
+    const double* a = t_.cells(u, b);
+    const double* rhs = rhs_field.id >= 0 ? t_.cells(rhs_field, b) : nullptr;
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
     const double* fx = t_.face_x(flux_, b);
     const double* fy = t_.face_y(flux_, b);
-    double* r = t_.cells(r_, b);
+    double* r = t_.cells(out, b);
     const double inv_h = 1.0 / t_.h(b);
     double worst = 0.0;
     for (int j = 0; j < B; ++j)
@@ -193,7 +197,7 @@ double Poisson::residual() {
         const int c = i + j * P;
         const double div =
             (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
-        r[c] = rhs[c] - div - (helmholtz ? lam[c] * a[c] : 0.0);
+        r[c] = (rhs ? rhs[c] : 0.0) - div - (helmholtz ? lam[c] * a[c] : 0.0);
         const double m = std::abs(r[c]);
         worst = (m > worst || std::isnan(m)) ? m : worst;
       }
@@ -202,6 +206,128 @@ double Poisson::residual() {
 }
 
 void Poisson::restrict_residual() { t_.restrict_all(r_); }
+
+// ---- BiCGStab preconditioned by one V-cycle ------------------------------------------
+
+namespace {
+/// y = sum of c_k x_k over the leaves (each x_k a cell field)
+template <std::size_t N>
+void combine(Tree& t, Scalar y, const std::array<double, N>& c, const std::array<Scalar, N>& x) {
+  const int B = t.block_size();
+  const auto P = t.stride();
+  for_each_leaf(t, [&](std::int32_t b) {
+    double* out = t.cells(y, b);
+    std::array<const double*, N> in;
+    for (std::size_t k = 0; k < N; ++k) in[k] = t.cells(x[k], b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        double v = 0.0;
+        for (std::size_t k = 0; k < N; ++k) v += c[k] * in[k][i + j * P];
+        out[i + j * P] = v;
+      }
+  });
+}
+} // namespace
+
+double Poisson::dot(Scalar x, Scalar y) {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  return sum_over_leaves(t_, scratch_, [&](std::int32_t b) {
+    const double* u = t_.cells(x, b);
+    const double* v = t_.cells(y, b);
+    double s = 0.0;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) s += u[i + j * P] * v[i + j * P];
+    return s;
+  });
+}
+
+double Poisson::max_norm(Scalar x) {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
+    const double* u = t_.cells(x, b);
+    double m = 0.0;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i)
+        m = (std::abs(u[i + j * P]) > m || std::isnan(u[i + j * P])) ? std::abs(u[i + j * P]) : m;
+    return m;
+  });
+}
+
+void Poisson::precondition(Scalar in, Scalar out, const MGParams& params, MGStats& st) {
+  combine<1>(t_, r_, {1.0}, {in});
+  std::fill(t_.data(e_).begin(), t_.data(e_).end(), 0.0);
+  restrict_residual();
+  coarse_solve();
+  for (int k = 1; k <= depth(); ++k) {
+    prolong_correction(k);
+    for (int n = 0; n < params.nrelax; ++n) relax(k);
+    st.relaxations += params.nrelax;
+  }
+  ++st.cycles;
+  combine<1>(t_, out, {1.0}, {e_});
+}
+
+void Poisson::apply(Scalar in, Scalar out) {
+  residual_of(in, Scalar{}, out); // -(A in), in with homogeneous conditions
+  combine<1>(t_, out, {-1.0}, {out});
+}
+
+MGStats Poisson::solve_bicgstab(const MGParams& params) {
+  const auto start = std::chrono::steady_clock::now();
+  if (krylov_.empty()) {
+    const std::string base = t_.name(a_);
+    for (const char* name : {".k_x", ".k_r", ".k_rhat", ".k_p", ".k_v", ".k_s", ".k_t", ".k_y", ".k_z"}) {
+      const auto f = t_.add_scalar(free_name(t_, base + name));
+      t_.copy_bc(f, a_, true);
+      krylov_.push_back(f);
+    }
+  }
+  const Scalar x = krylov_[0], r = krylov_[1], rhat = krylov_[2], p = krylov_[3], v = krylov_[4],
+               s = krylov_[5], tt = krylov_[6], y = krylov_[7], z = krylov_[8];
+  MGStats st;
+  st.residual_before = residual();
+  const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
+  double true_residual = st.residual_before;
+  // Restarted from the true residual whenever the recurrence's residual has met the target
+  // but the true one has not: with contrasts of 1e6 the two drift apart in round-off.
+  for (int restart = 0; restart < 4 && std::isfinite(true_residual) && true_residual > target &&
+                        st.iterations < params.max_cycles;
+       ++restart) {
+    combine<1>(t_, r, {1.0}, {r_});
+    combine<1>(t_, rhat, {1.0}, {r_});
+    combine<1>(t_, x, {0.0}, {r_});
+    combine<1>(t_, p, {0.0}, {r_});
+    combine<1>(t_, v, {0.0}, {r_});
+    double rho = 1.0, alpha = 1.0, omega = 1.0, res = true_residual;
+    while (std::isfinite(res) && res > target && st.iterations < params.max_cycles) {
+      const double rho_new = dot(rhat, r);
+      const double beta = (rho_new / rho) * (alpha / omega);
+      rho = rho_new;
+      combine<3>(t_, p, {1.0, beta, -beta * omega}, {r, p, v});
+      precondition(p, y, params, st);
+      apply(y, v);
+      alpha = rho / dot(rhat, v);
+      combine<2>(t_, s, {1.0, -alpha}, {r, v});
+      precondition(s, z, params, st);
+      apply(z, tt);
+      const double tt2 = dot(tt, tt);
+      omega = tt2 > 0.0 ? dot(tt, s) / tt2 : 0.0;
+      combine<3>(t_, x, {1.0, alpha, omega}, {x, y, z});
+      combine<2>(t_, r, {1.0, -omega}, {s, tt});
+      res = max_norm(r);
+      ++st.iterations;
+      if (omega == 0.0 || rho == 0.0) break; // breakdown: restart from the true residual
+    }
+    combine<2>(t_, a_, {1.0, 1.0}, {a_, x});
+    true_residual = residual();
+  }
+  st.residual_after = true_residual;
+  st.converged = std::isfinite(true_residual) && true_residual <= target;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return st;
+}
 
 void Poisson::relax(int k) {
   const int B = t_.block_size();

@@ -364,3 +364,58 @@ TEST(Poisson, PureNeumannWithACompatibleRightHandSideConverges) {
     }
   }
 }
+
+TEST(Poisson, HighContrastInclusionConvergesWithBiCGStab) {
+  // div(alpha grad a) = exp(-20 r^2), alpha = 1 outside and 1 / contrast inside a circle of
+  // radius 0.2 (alpha = 1/rho for a heavy inclusion), harmonic means on faces, on a tree two
+  // levels finer along the circle. BiCGStab with one V(0, 4) cycle as preconditioner: 1e-8
+  // within 12 iterations for contrasts 1e3 and 1e6 (plain V-cycles need 21 and 26).
+  for (const double contrast : {1e3, 1e6}) {
+    qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, 9});
+    for (;;) {
+      const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
+        const double d = std::abs(std::hypot(t.x(b, i), t.y(b, j)) - 0.2);
+        return t.level(b) < 7 || (d < 0.05 && t.level(b) < 9) ? Decision::refine : Decision::keep;
+      });
+      if (st.refined == 0) break;
+    }
+    auto a = t.add_scalar("a");
+    auto b = t.add_scalar("b");
+    auto alpha = t.add_face_vector("alpha");
+    const auto coefficient = [&](double x, double y) {
+      return std::hypot(x, y) < 0.2 ? 1.0 / contrast : 1.0;
+    };
+    const auto harmonic = [](double p, double q) { return 2.0 * p * q / (p + q); };
+    for (const auto blk : t.leaves()) {
+      const double h = t.h(blk);
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) {
+          const double x = t.x(blk, i), y = t.y(blk, j);
+          t.at(b, blk, i, j) = std::exp(-20 * (x * x + y * y));
+        }
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i <= 8; ++i) {
+          const double x = t.x(blk, i) - 0.5 * h, y = t.y(blk, j);
+          t.face_x(alpha, blk)[i + j * 9] =
+              harmonic(coefficient(x - 0.5 * h, y), coefficient(x + 0.5 * h, y));
+        }
+      for (int j = 0; j <= 8; ++j)
+        for (int i = 0; i < 8; ++i) {
+          const double x = t.x(blk, i), y = t.y(blk, j) - 0.5 * h;
+          t.face_y(alpha, blk)[i + j * 8] =
+              harmonic(coefficient(x, y - 0.5 * h), coefficient(x, y + 0.5 * h));
+        }
+    }
+    for (auto side : {Side::left, Side::right, Side::bottom, Side::top})
+      t.set_bc(a, side, qf::dirichlet(0.0));
+    qf::Poisson poisson(t, a, b, alpha);
+    qf::MGParams params;
+    params.max_cycles = 30;
+    const auto st = poisson.solve_bicgstab(params);
+    std::printf("contrast %.0e: %d iterations (%d V-cycles), residual %.2e -> %.2e\n", contrast,
+                st.iterations, st.cycles, st.residual_before, st.residual_after);
+    EXPECT_TRUE(st.converged);
+    EXPECT_LE(st.iterations, 12);
+    EXPECT_LE(st.residual_after, 1e-8 * st.residual_before);
+  }
+}

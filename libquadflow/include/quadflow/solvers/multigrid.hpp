@@ -33,7 +33,8 @@ struct MGParams {
 };
 
 struct MGStats {
-  int cycles = 0;
+  int cycles = 0;               ///< V-cycles applied
+  int iterations = 0;           ///< Krylov iterations (0 for plain multigrid)
   double residual_before = 0.0; ///< max norm before the first cycle
   double residual_after = 0.0;  ///< max norm after the last
   long relaxations = 0;         ///< level relaxations done (all levels, all cycles)

@@ -45,6 +45,12 @@ public:
   /// (MGStats::converged false: the caller decides what that means).
   MGStats solve(const MGParams& params = {});
 
+  /// BiCGStab preconditioned by one V-cycle per application, for high coefficient
+  /// contrasts: MGStats::iterations counts its iterations (two V-cycles each), cycles the
+  /// V-cycles; max_cycles caps the iterations. (BiCGStab rather than CG: the quadratic ghost
+  /// at resolution jumps makes the operator non-symmetric there.)
+  MGStats solve_bicgstab(const MGParams& params = {});
+
   /// The residual b - (div(alpha grad a) + lambda a) on the leaves, into residual_field();
   /// returns its max norm.
   double residual();
@@ -61,6 +67,11 @@ public:
 private:
   struct Coarse;
   void setup_coarse();
+  double residual_of(Scalar a, Scalar b, Scalar r);
+  double dot(Scalar x, Scalar y);
+  double max_norm(Scalar x);
+  void precondition(Scalar in, Scalar out, const MGParams& params, MGStats& st);
+  void apply(Scalar in, Scalar out);
 
   Tree& t_;
   Scalar a_, b_, lambda_, r_, e_;
@@ -69,6 +80,7 @@ private:
   std::unique_ptr<Coarse> coarse_;
   bool singular_ = false; // pure Neumann or periodic without lambda: a is fixed to zero mean
   std::vector<double> scratch_;
+  std::vector<Scalar> krylov_; // BiCGStab's vectors, made on first use
 };
 
 } // namespace qf
