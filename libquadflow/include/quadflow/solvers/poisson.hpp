@@ -21,6 +21,11 @@
 // integral); the coarsest level is then solved for the zero-mean correction and the
 // solution is returned with zero mean.
 //
+// A Poisson belongs to one shape of the tree: its level grids and the factorised coarsest
+// level are made at construction, so make a new one after an adaptation. Its work fields
+// (residual, correction, flux, and BiCGStab's vectors) are fields of the tree, named after
+// the unknown, and stay there.
+//
 // The unknown's boundary conditions are a's (set on the tree); alpha may be omitted (1)
 // and lambda too (0). sync_faces is applied to alpha, so its copies on shared faces and on
 // refined blocks follow its owners'.
