@@ -419,3 +419,51 @@ TEST(Poisson, HighContrastInclusionConvergesWithBiCGStab) {
     EXPECT_LE(st.residual_after, 1e-8 * st.residual_before);
   }
 }
+
+TEST(Poisson, HelmholtzOnAnAdaptiveTreeIsSecondOrder) {
+  // div(grad a) + lambda a = b with lambda = -1/dt (an implicit diffusion step), lambda
+  // varying in space, a = exp(x) sin(2 y) + x y, Dirichlet on three sides and Neumann on one
+  const Fn exact = [](double x, double y) { return std::exp(x) * std::sin(2 * y) + x * y; };
+  const auto lambda_of = [](double x, double y) { return -50.0 * (1.0 + x * x + 0.5 * y); };
+  double previous = 0.0;
+  for (int level = 5; level <= 7; ++level) {
+    qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, level + 2});
+    for (;;) {
+      const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
+        const bool band = std::abs(t.x(b, i) - 0.6 * t.y(b, j)) < 0.1;
+        return t.level(b) < level || (band && t.level(b) < level + 2) ? Decision::refine : Decision::keep;
+      });
+      if (st.refined == 0) break;
+    }
+    auto a = t.add_scalar("a");
+    auto b = t.add_scalar("b");
+    auto lambda = t.add_scalar("lambda");
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) {
+          const double x = t.x(blk, i), y = t.y(blk, j);
+          const double lap = -3.0 * std::exp(x) * std::sin(2 * y); // (1 - 4) exp(x) sin(2y)
+          t.at(lambda, blk, i, j) = lambda_of(x, y);
+          t.at(b, blk, i, j) = lap + lambda_of(x, y) * exact(x, y);
+        }
+    for (auto side : {Side::left, Side::bottom, Side::top}) t.set_bc(a, side, qf::dirichlet(exact));
+    t.set_bc(a, Side::right,
+             qf::neumann([](double, double y) { return std::exp(0.5) * std::sin(2 * y) + y; }));
+    qf::Poisson poisson(t, a, b, {}, lambda);
+    const auto st = poisson.solve();
+    EXPECT_TRUE(st.converged);
+    EXPECT_LE(st.cycles, 12);
+    double err = 0.0;
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i)
+          err = std::max(err, std::abs(t.at(a, blk, i, j) - exact(t.x(blk, i), t.y(blk, j))));
+    if (previous > 0) {
+      const double order = std::log2(previous / err);
+      std::printf("helmholtz level %d/%d: error %.3e, order %.3f, %d cycles\n", level, level + 2, err, order,
+                  st.cycles);
+      EXPECT_GE(order, 1.8);
+    }
+    previous = err;
+  }
+}
