@@ -159,6 +159,24 @@ TEST(Tree, EveryFaceOwnedOnceAndSynchronised) {
         EXPECT_TRUE(xfaces.insert({x, y, w}).second) << "x-face seen twice";
       }
   }
+  // for_each_face_x and for_each_face_y visit exactly the owned faces, on any thread count
+  std::vector<int> visits_x(static_cast<std::size_t>(t.blocks()), 0), visits_y(visits_x);
+  qf::for_each_face_x(t, [&](std::int32_t b, int, int) {
+#pragma omp atomic
+    ++visits_x[static_cast<std::size_t>(b)];
+  });
+  qf::for_each_face_y(t, [&](std::int32_t b, int, int) {
+#pragma omp atomic
+    ++visits_y[static_cast<std::size_t>(b)];
+  });
+  std::size_t total_x = 0;
+  for (const auto b : t.leaves()) {
+    const auto o = t.owned_faces(b);
+    EXPECT_EQ(visits_x[static_cast<std::size_t>(b)], (o.xend - o.xbegin) * B);
+    EXPECT_EQ(visits_y[static_cast<std::size_t>(b)], (o.yend - o.ybegin) * B);
+    total_x += static_cast<std::size_t>(visits_x[static_cast<std::size_t>(b)]);
+  }
+  EXPECT_EQ(total_x, xfaces.size());
   // every leaf cell's west face is an owned face, or the two halves of it are
   for (const auto b : t.leaves()) {
     const auto& k = t.topology().key(b);
