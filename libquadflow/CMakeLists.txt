@@ -5,6 +5,7 @@ configure_file(include/quadflow/version.hpp.in
 add_library(quadflow
   src/poisson.cpp
   src/snapshot.cpp
+  src/viscosity.cpp
   src/aligned.cpp
   src/tree.cpp
   src/version.cpp

@@ -9,6 +9,7 @@
 #include "quadflow/io/state.hpp"
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/solvers/poisson.hpp"
+#include "quadflow/solvers/viscosity.hpp"
 #include "quadflow/tree/iterate.hpp"
 #include "quadflow/tree/key.hpp"
 #include "quadflow/tree/topology.hpp"

@@ -1,0 +1,324 @@
+// The implicit viscous operator on the multigrid cycle; the equations and choices are in
+// solvers/viscosity.hpp.
+#include "quadflow/solvers/viscosity.hpp"
+
+#include "quadflow/tree/iterate.hpp"
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace qf {
+
+namespace {
+
+constexpr Halo stencil_halo{1, true}; // the shear terms read the corner ghosts
+
+/// The off-diagonal part and the diagonal of the x-equation at cell c (times h^2):
+///   h^2 (div 2 eta D)_x = off - diag u_c
+inline void x_equation(const double* u, const double* v, double ew, double ee, double es, double en, int c,
+                       std::ptrdiff_t P, double& off, double& diag) {
+  const double xn = 0.25 * (v[c + 1 + P] + v[c + 1] - v[c - 1 + P] - v[c - 1]);
+  const double xs = 0.25 * (v[c + 1] + v[c + 1 - P] - v[c - 1] - v[c - 1 - P]);
+  off = 2.0 * (ee * u[c + 1] + ew * u[c - 1]) + en * u[c + P] + es * u[c - P] + en * xn - es * xs;
+  diag = 2.0 * (ee + ew) + en + es;
+}
+
+/// The same for the y-equation: h^2 (div 2 eta D)_y = off - diag v_c
+inline void y_equation(const double* u, const double* v, double ew, double ee, double es, double en, int c,
+                       std::ptrdiff_t P, double& off, double& diag) {
+  const double ye = 0.25 * (u[c + 1 + P] + u[c + P] - u[c + 1 - P] - u[c - P]);
+  const double yw = 0.25 * (u[c + P] + u[c - 1 + P] - u[c - P] - u[c - 1 - P]);
+  off = ee * v[c + 1] + ew * v[c - 1] + 2.0 * (en * v[c + P] + es * v[c - P]) + ee * ye - ew * yw;
+  diag = ee + ew + 2.0 * (en + es);
+}
+
+std::string free_name(const Tree& t, const std::string& base) {
+  std::string name = base;
+  for (int n = 2; t.find_scalar(name).id >= 0 || t.find_face_vector(name).id >= 0; ++n)
+    name = base + std::to_string(n);
+  return name;
+}
+
+} // namespace
+
+struct Viscosity::Coarse {
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  Eigen::VectorXd rhs, x;
+  Eigen::Index nx = 0, ny = 0; // the root grid's cells per direction
+};
+
+Viscosity::Viscosity(Tree& tree, Vector u, Vector b, FaceVector eta, Scalar lambda)
+    : t_(tree), u_(u), b_(b), eta_(eta), lambda_(lambda) {
+  if (u.x.id < 0 || u.y.id < 0 || b.x.id < 0 || b.y.id < 0 || eta.id < 0)
+    throw std::invalid_argument("Viscosity: the velocity, the right-hand side and eta are required");
+  const std::string base = t_.name(u.x);
+  r_ = t_.add_vector(free_name(t_, base + ".vresidual"));
+  e_ = t_.add_vector(free_name(t_, base + ".vcorrection"));
+  probe_ = t_.add_vector(free_name(t_, base + ".vprobe"));
+  image_ = t_.add_vector(free_name(t_, base + ".vimage"));
+  flux_u_ = t_.add_face_vector(free_name(t_, base + ".vflux_u"));
+  flux_v_ = t_.add_face_vector(free_name(t_, base + ".vflux_v"));
+  t_.copy_bc(e_.x, u_.x, true);
+  t_.copy_bc(e_.y, u_.y, true);
+  t_.copy_bc(probe_.x, u_.x, true);
+  t_.copy_bc(probe_.y, u_.y, true);
+  t_.sync_faces(eta_);
+  if (lambda_.id >= 0) t_.restrict_all(lambda_);
+  const auto& topo = t_.topology();
+  level_blocks_.resize(static_cast<std::size_t>(topo.depth()) + 1);
+  for (int k = 0; k <= topo.depth(); ++k)
+    for (std::int32_t blk = 0; blk < topo.level_begin(k + 1); ++blk)
+      if (topo.key(blk).level == k || topo.is_leaf(blk)) level_blocks_[k].push_back(blk);
+  setup_coarse();
+}
+
+Viscosity::~Viscosity() = default;
+
+int Viscosity::depth() const { return t_.topology().depth(); }
+
+MGStats Viscosity::solve(const MGParams& params) { return mg_solve(*this, params); }
+
+double Viscosity::residual() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  t_.fill_ghosts(u_.x, stencil_halo);
+  t_.fill_ghosts(u_.y, stencil_halo);
+  // the stresses on the faces each leaf owns
+  for_each_leaf(t_, [&](std::int32_t b) {
+    const auto o = t_.owned_faces(b);
+    const double* u = t_.cells(u_.x, b);
+    const double* v = t_.cells(u_.y, b);
+    const double* ex = t_.face_x(eta_, b);
+    const double* ey = t_.face_y(eta_, b);
+    double* fux = t_.face_x(flux_u_, b);
+    double* fuy = t_.face_y(flux_u_, b);
+    double* fvx = t_.face_x(flux_v_, b);
+    double* fvy = t_.face_y(flux_v_, b);
+    const double inv_h = 1.0 / t_.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = o.xbegin; i < o.xend; ++i) {
+        const int c = i + j * P, f = i + j * (B + 1);
+        fux[f] = 2.0 * ex[f] * (u[c] - u[c - 1]) * inv_h;
+        fvx[f] =
+            ex[f] * ((v[c] - v[c - 1]) + 0.25 * (u[c + P] + u[c - 1 + P] - u[c - P] - u[c - 1 - P])) * inv_h;
+      }
+    for (int j = o.ybegin; j < o.yend; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * P, f = i + j * B;
+        fuy[f] =
+            ey[f] * ((u[c] - u[c - P]) + 0.25 * (v[c + 1] + v[c + 1 - P] - v[c - 1] - v[c - 1 - P])) * inv_h;
+        fvy[f] = 2.0 * ey[f] * (v[c] - v[c - P]) * inv_h;
+      }
+  });
+  t_.sync_faces(flux_u_);
+  t_.sync_faces(flux_v_);
+  const bool helmholtz = lambda_.id >= 0;
+  return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
+    double worst = 0.0;
+    const double inv_h = 1.0 / t_.h(b);
+    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    for (int m = 0; m < 2; ++m) {
+      const Scalar comp = m ? u_.y : u_.x;
+      const FaceVector flux = m ? flux_v_ : flux_u_;
+      const double* a = t_.cells(comp, b);
+      const double* rhs = t_.cells(m ? b_.y : b_.x, b);
+      const double* fx = t_.face_x(flux, b);
+      const double* fy = t_.face_y(flux, b);
+      double* r = t_.cells(m ? r_.y : r_.x, b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          const int c = i + j * P;
+          const double div =
+              (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
+          r[c] = rhs[c] - div - (helmholtz ? lam[c] * a[c] : 0.0);
+          const double mag = std::abs(r[c]);
+          worst = (mag > worst || std::isnan(mag)) ? mag : worst;
+        }
+    }
+    return worst;
+  });
+}
+
+void Viscosity::restrict_residual() {
+  t_.restrict_all(r_.x);
+  t_.restrict_all(r_.y);
+}
+
+void Viscosity::relax(int k) {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const bool helmholtz = lambda_.id >= 0;
+  const auto& plan = t_.cut_plan(k);
+  t_.fill_ghosts(e_.x, plan, stencil_halo);
+  t_.fill_ghosts(e_.y, plan, stencil_halo);
+  const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
+  const auto n = static_cast<std::int64_t>(blocks.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t m = 0; m < n; ++m) {
+    const std::int32_t b = blocks[m];
+    double* u = t_.cells(e_.x, b);
+    double* v = t_.cells(e_.y, b);
+    const double* ru = t_.cells(r_.x, b);
+    const double* rv = t_.cells(r_.y, b);
+    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    const double* ex = t_.face_x(eta_, b);
+    const double* ey = t_.face_y(eta_, b);
+    const double h2 = t_.h(b) * t_.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * P;
+        const double ew = ex[i + j * (B + 1)], ee = ex[i + 1 + j * (B + 1)];
+        const double es = ey[i + j * B], en = ey[i + (j + 1) * B];
+        const double shift = helmholtz ? lam[c] * h2 : 0.0;
+        double off, diag;
+        x_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        u[c] = (off - h2 * ru[c]) / (diag - shift);
+        y_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        v[c] = (off - h2 * rv[c]) / (diag - shift);
+      }
+  }
+}
+
+void Viscosity::apply_level(int k, Vector in, Vector out) {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const bool helmholtz = lambda_.id >= 0;
+  const auto& plan = t_.cut_plan(k);
+  t_.fill_ghosts(in.x, plan, stencil_halo);
+  t_.fill_ghosts(in.y, plan, stencil_halo);
+  for (const auto b : level_blocks_[static_cast<std::size_t>(k)]) {
+    const double* u = t_.cells(in.x, b);
+    const double* v = t_.cells(in.y, b);
+    double* ou = t_.cells(out.x, b);
+    double* ov = t_.cells(out.y, b);
+    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    const double* ex = t_.face_x(eta_, b);
+    const double* ey = t_.face_y(eta_, b);
+    const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * P;
+        const double ew = ex[i + j * (B + 1)], ee = ex[i + 1 + j * (B + 1)];
+        const double es = ey[i + j * B], en = ey[i + (j + 1) * B];
+        double off, diag;
+        x_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        ou[c] = (off - diag * u[c]) * inv_h2 + (helmholtz ? lam[c] * u[c] : 0.0);
+        y_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        ov[c] = (off - diag * v[c]) * inv_h2 + (helmholtz ? lam[c] * v[c] : 0.0);
+      }
+  }
+}
+
+void Viscosity::prolong_correction(int k) {
+  const auto& plan = t_.cut_plan(k - 1);
+  t_.fill_ghosts(e_.x, plan, Halo{1, true});
+  t_.fill_ghosts(e_.y, plan, Halo{1, true});
+  const auto& topo = t_.topology();
+  const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
+#pragma omp parallel for schedule(static)
+  for (std::int32_t b = b0; b < b1; ++b) {
+    t_.prolong(e_.x, b);
+    t_.prolong(e_.y, b);
+  }
+}
+
+void Viscosity::apply_correction() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  for_each_leaf(t_, [&](std::int32_t b) {
+    for (int m = 0; m < 2; ++m) {
+      double* a = t_.cells(m ? u_.y : u_.x, b);
+      const double* e = t_.cells(m ? e_.y : e_.x, b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) a[i + j * P] += e[i + j * P];
+    }
+  });
+}
+
+// ---- the exact solve on level 0, assembled by probing ------------------------------------
+
+void Viscosity::setup_coarse() {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const Domain& d = t_.domain();
+  coarse_ = std::make_unique<Coarse>();
+  const Eigen::Index nx = Eigen::Index(d.nx) * B, ny = Eigen::Index(d.ny) * B;
+  coarse_->nx = nx;
+  coarse_->ny = ny;
+  // colours per direction: 3 (every 3 x 3 neighbourhood sees each once); 4 across a
+  // periodic direction, whose extent (a multiple of B >= 4) 3 may not divide
+  const int cx = d.periodic_x ? 4 : 3, cy = d.periodic_y ? 4 : 3;
+  const auto colour = [&](Eigen::Index gi, Eigen::Index gj) { return int(gi % cx) + cx * int(gj % cy); };
+  const std::int32_t nroot = topo.level_begin(1);
+  const auto global = [&](std::int32_t b, int i, int j, Eigen::Index& gi, Eigen::Index& gj) {
+    gi = Eigen::Index(topo.key(b).x[0]) * B + i;
+    gj = Eigen::Index(topo.key(b).x[1]) * B + j;
+  };
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int m = 0; m < 2; ++m)
+    for (int q = 0; q < cx * cy; ++q) {
+      for (std::int32_t b = 0; b < nroot; ++b)
+        for (int j = 0; j < B; ++j)
+          for (int i = 0; i < B; ++i) {
+            Eigen::Index gi, gj;
+            global(b, i, j, gi, gj);
+            const double on = colour(gi, gj) == q ? 1.0 : 0.0;
+            t_.at(probe_.x, b, i, j) = m == 0 ? on : 0.0;
+            t_.at(probe_.y, b, i, j) = m == 1 ? on : 0.0;
+          }
+      apply_level(0, probe_, image_);
+      for (std::int32_t b = 0; b < nroot; ++b)
+        for (int j = 0; j < B; ++j)
+          for (int i = 0; i < B; ++i) {
+            Eigen::Index gi, gj;
+            global(b, i, j, gi, gj);
+            // the one cell of colour q in the 3 x 3 neighbourhood (wrapped where periodic)
+            for (int dj = -1; dj <= 1; ++dj)
+              for (int di = -1; di <= 1; ++di) {
+                Eigen::Index ni = gi + di, nj = gj + dj;
+                if (d.periodic_x) ni = (ni + nx) % nx;
+                if (d.periodic_y) nj = (nj + ny) % ny;
+                if (ni < 0 || ni >= nx || nj < 0 || nj >= ny || colour(ni, nj) != q) continue;
+                const Eigen::Index column = 2 * (ni + nj * nx) + m;
+                for (int row_comp = 0; row_comp < 2; ++row_comp) {
+                  const double value = t_.at(row_comp ? image_.y : image_.x, b, i, j);
+                  if (value != 0.0) entries.emplace_back(2 * (gi + gj * nx) + row_comp, column, value);
+                }
+              }
+          }
+    }
+  Eigen::SparseMatrix<double> matrix(2 * nx * ny, 2 * nx * ny);
+  matrix.setFromTriplets(entries.begin(), entries.end());
+  coarse_->lu.compute(matrix);
+  if (coarse_->lu.info() != Eigen::Success)
+    throw std::runtime_error("Viscosity: the coarsest-level operator could not be factorised");
+  coarse_->rhs.resize(2 * nx * ny);
+}
+
+void Viscosity::coarse_solve() {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const std::int32_t nroot = topo.level_begin(1);
+  const auto index = [&](std::int32_t b, int i, int j) {
+    return (Eigen::Index(topo.key(b).x[0]) * B + i) + (Eigen::Index(topo.key(b).x[1]) * B + j) * coarse_->nx;
+  };
+  for (std::int32_t b = 0; b < nroot; ++b)
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        coarse_->rhs[2 * index(b, i, j)] = t_.at(r_.x, b, i, j);
+        coarse_->rhs[2 * index(b, i, j) + 1] = t_.at(r_.y, b, i, j);
+      }
+  coarse_->x = coarse_->lu.solve(coarse_->rhs);
+  for (std::int32_t b = 0; b < nroot; ++b)
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        t_.at(e_.x, b, i, j) = coarse_->x[2 * index(b, i, j)];
+        t_.at(e_.y, b, i, j) = coarse_->x[2 * index(b, i, j) + 1];
+      }
+}
+
+} // namespace qf
