@@ -20,6 +20,12 @@
 // included) is assembled by probing the same stencil with coloured unit vectors (9 colours
 // per component: every 3 x 3 neighbourhood sees each colour once) and factorised once.
 // Coarse coefficients as in Poisson: eta restricted as face means, lambda as volume means.
+//
+// Limit, measured: with smooth or mildly varying eta the V(0, 4) cycle converges in 8-10
+// cycles, but across a jump of eta the cross terms (whose coefficient is the difference of
+// the eta of two faces, and which make the operator non-symmetric) outweigh the diagonal:
+// at eta contrasts of 1e2 and more the plain cycle stalls or diverges. The stiff cases of
+// the silo (contrast 1e6) need a symmetric shear discretisation or a Krylov wrapper first.
 #pragma once
 
 #include "quadflow/solvers/multigrid.hpp"
