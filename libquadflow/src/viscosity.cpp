@@ -17,23 +17,45 @@ namespace {
 
 constexpr Halo stencil_halo{1, true}; // the shear terms read the corner ghosts
 
-/// The off-diagonal part and the diagonal of the x-equation at cell c (times h^2):
-///   h^2 (div 2 eta D)_x = off - diag u_c
-inline void x_equation(const double* u, const double* v, double ew, double ee, double es, double en, int c,
-                       std::ptrdiff_t P, double& off, double& diag) {
-  const double xn = 0.25 * (v[c + 1 + P] + v[c + 1] - v[c - 1 + P] - v[c - 1]);
-  const double xs = 0.25 * (v[c + 1] + v[c + 1 - P] - v[c - 1] - v[c - 1 - P]);
-  off = 2.0 * (ee * u[c + 1] + ew * u[c - 1]) + en * u[c + P] + es * u[c - P] + en * xn - es * xs;
-  diag = 2.0 * (ee + ew) + en + es;
+/// The shear strain at the lower-left vertex of cell c, times 2h:
+///   S = (du/dy + dv/dx) 2h = (u_c + u_w - u_s - u_sw) + (v_c + v_s - v_w - v_sw)
+inline double strain(const double* u, const double* v, int c, std::ptrdiff_t P) {
+  return (u[c] + u[c - 1] - u[c - P] - u[c - 1 - P]) + (v[c] + v[c - P] - v[c - 1] - v[c - 1 - P]);
+}
+/// eta at the lower-left vertex of cell c: the mean of the four cells around it
+inline double vertex_eta(const double* e, int c, std::ptrdiff_t P) {
+  return 0.25 * ((e[c] + e[c - 1]) + (e[c - P] + e[c - 1 - P]));
 }
 
-/// The same for the y-equation: h^2 (div 2 eta D)_y = off - diag v_c
-inline void y_equation(const double* u, const double* v, double ew, double ee, double es, double en, int c,
-                       std::ptrdiff_t P, double& off, double& diag) {
-  const double ye = 0.25 * (u[c + 1 + P] + u[c + P] - u[c + 1 - P] - u[c - P]);
-  const double yw = 0.25 * (u[c + P] + u[c - 1 + P] - u[c - P] - u[c - 1 - P]);
-  off = ee * v[c + 1] + ew * v[c - 1] + 2.0 * (en * v[c + P] + es * v[c - P]) + ee * ye - ew * yw;
-  diag = ee + ew + 2.0 * (en + es);
+/// The x-equation at cell c, times h^2, as off - diag u_c:
+///   normal stress 2 eta du/dx on the x-faces (eta the mean of the two cells), shear stress
+///   tau = eta_v S / 2h at the vertices, averaged to the y-faces' ends. The shear is the
+///   gradient of sum over vertices of eta_v S^2, so the operator is symmetric and, with the
+///   normal stresses, negative definite: Gauss-Seidel converges whatever the contrast.
+inline void x_equation(const double* u, const double* v, const double* e, int c, std::ptrdiff_t P,
+                       double& off, double& diag) {
+  const double ew = e[c] + e[c - 1], ee = e[c] + e[c + 1]; // 2 eta on the faces
+  // the four vertices of c: lower-left (c), lower-right (c + 1), upper-left (c + P), upper-right
+  const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
+  const double tl = vertex_eta(e, c + P, P), tr = vertex_eta(e, c + 1 + P, P);
+  const double shear = 0.25 * (tl * strain(u, v, c + P, P) + tr * strain(u, v, c + 1 + P, P) -
+                               el * strain(u, v, c, P) - er * strain(u, v, c + 1, P));
+  const double shear_diag = 0.25 * (el + er + tl + tr); // u_c's weight in -shear
+  off = ee * u[c + 1] + ew * u[c - 1] + shear + shear_diag * u[c];
+  diag = ee + ew + shear_diag;
+}
+
+/// The y-equation at cell c, times h^2, as off - diag v_c.
+inline void y_equation(const double* u, const double* v, const double* e, int c, std::ptrdiff_t P,
+                       double& off, double& diag) {
+  const double es = e[c] + e[c - P], en = e[c] + e[c + P];
+  const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
+  const double tl = vertex_eta(e, c + P, P), tr = vertex_eta(e, c + 1 + P, P);
+  const double shear = 0.25 * (er * strain(u, v, c + 1, P) + tr * strain(u, v, c + 1 + P, P) -
+                               el * strain(u, v, c, P) - tl * strain(u, v, c + P, P));
+  const double shear_diag = 0.25 * (el + er + tl + tr);
+  off = en * v[c + P] + es * v[c - P] + shear + shear_diag * v[c];
+  diag = en + es + shear_diag;
 }
 
 std::string free_name(const Tree& t, const std::string& base) {
@@ -51,7 +73,7 @@ struct Viscosity::Coarse {
   Eigen::Index nx = 0, ny = 0; // the root grid's cells per direction
 };
 
-Viscosity::Viscosity(Tree& tree, Vector u, Vector b, FaceVector eta, Scalar lambda)
+Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
     : t_(tree), u_(u), b_(b), eta_(eta), lambda_(lambda) {
   if (u.x.id < 0 || u.y.id < 0 || b.x.id < 0 || b.y.id < 0 || eta.id < 0)
     throw std::invalid_argument("Viscosity: the velocity, the right-hand side and eta are required");
@@ -66,7 +88,7 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, FaceVector eta, Scalar lamb
   t_.copy_bc(e_.y, u_.y, true);
   t_.copy_bc(probe_.x, u_.x, true);
   t_.copy_bc(probe_.y, u_.y, true);
-  t_.sync_faces(eta_);
+  t_.restrict_all(eta_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
   const auto& topo = t_.topology();
   level_blocks_.resize(static_cast<std::size_t>(topo.depth()) + 1);
@@ -87,31 +109,37 @@ double Viscosity::residual() {
   const auto P = t_.stride();
   t_.fill_ghosts(u_.x, stencil_halo);
   t_.fill_ghosts(u_.y, stencil_halo);
+  t_.fill_ghosts(eta_, stencil_halo);
   // the stresses on the faces each leaf owns
   for_each_leaf(t_, [&](std::int32_t b) {
     const auto o = t_.owned_faces(b);
     const double* u = t_.cells(u_.x, b);
     const double* v = t_.cells(u_.y, b);
-    const double* ex = t_.face_x(eta_, b);
-    const double* ey = t_.face_y(eta_, b);
+    const double* e = t_.cells(eta_, b);
     double* fux = t_.face_x(flux_u_, b);
     double* fuy = t_.face_y(flux_u_, b);
     double* fvx = t_.face_x(flux_v_, b);
     double* fvy = t_.face_y(flux_v_, b);
     const double inv_h = 1.0 / t_.h(b);
+    // x-face i of row j lies between cells c - 1 and c, its ends at the vertices of c and
+    // c + P; y-face j of column i between c - P and c, its ends at the vertices of c and c + 1
     for (int j = 0; j < B; ++j)
       for (int i = o.xbegin; i < o.xend; ++i) {
         const int c = i + j * P, f = i + j * (B + 1);
-        fux[f] = 2.0 * ex[f] * (u[c] - u[c - 1]) * inv_h;
+        fux[f] = (e[c] + e[c - 1]) * (u[c] - u[c - 1]) * inv_h;
         fvx[f] =
-            ex[f] * ((v[c] - v[c - 1]) + 0.25 * (u[c + P] + u[c - 1 + P] - u[c - P] - u[c - 1 - P])) * inv_h;
+            0.25 *
+            (vertex_eta(e, c, P) * strain(u, v, c, P) + vertex_eta(e, c + P, P) * strain(u, v, c + P, P)) *
+            inv_h;
       }
     for (int j = o.ybegin; j < o.yend; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P, f = i + j * B;
         fuy[f] =
-            ey[f] * ((u[c] - u[c - P]) + 0.25 * (v[c + 1] + v[c + 1 - P] - v[c - 1] - v[c - 1 - P])) * inv_h;
-        fvy[f] = 2.0 * ey[f] * (v[c] - v[c - P]) * inv_h;
+            0.25 *
+            (vertex_eta(e, c, P) * strain(u, v, c, P) + vertex_eta(e, c + 1, P) * strain(u, v, c + 1, P)) *
+            inv_h;
+        fvy[f] = (e[c] + e[c - P]) * (v[c] - v[c - P]) * inv_h;
       }
   });
   t_.sync_faces(flux_u_);
@@ -146,6 +174,7 @@ double Viscosity::residual() {
 void Viscosity::restrict_residual() {
   t_.restrict_all(r_.x);
   t_.restrict_all(r_.y);
+  eta_level_ = -1; // the residual's fill used the leaves' rings
 }
 
 void Viscosity::relax(int k) {
@@ -155,6 +184,10 @@ void Viscosity::relax(int k) {
   const auto& plan = t_.cut_plan(k);
   t_.fill_ghosts(e_.x, plan, stencil_halo);
   t_.fill_ghosts(e_.y, plan, stencil_halo);
+  if (eta_level_ != k) { // eta's rings for this level's grid, once per level and cycle
+    t_.fill_ghosts(eta_, plan, stencil_halo);
+    eta_level_ = k;
+  }
   const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
   const auto n = static_cast<std::int64_t>(blocks.size());
 #pragma omp parallel for schedule(static)
@@ -165,19 +198,16 @@ void Viscosity::relax(int k) {
     const double* ru = t_.cells(r_.x, b);
     const double* rv = t_.cells(r_.y, b);
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    const double* ex = t_.face_x(eta_, b);
-    const double* ey = t_.face_y(eta_, b);
+    const double* e = t_.cells(eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P;
-        const double ew = ex[i + j * (B + 1)], ee = ex[i + 1 + j * (B + 1)];
-        const double es = ey[i + j * B], en = ey[i + (j + 1) * B];
         const double shift = helmholtz ? lam[c] * h2 : 0.0;
         double off, diag;
-        x_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        x_equation(u, v, e, c, P, off, diag);
         u[c] = (off - h2 * ru[c]) / (diag - shift);
-        y_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        y_equation(u, v, e, c, P, off, diag);
         v[c] = (off - h2 * rv[c]) / (diag - shift);
       }
   }
@@ -190,24 +220,23 @@ void Viscosity::apply_level(int k, Vector in, Vector out) {
   const auto& plan = t_.cut_plan(k);
   t_.fill_ghosts(in.x, plan, stencil_halo);
   t_.fill_ghosts(in.y, plan, stencil_halo);
+  t_.fill_ghosts(eta_, plan, stencil_halo);
+  eta_level_ = k;
   for (const auto b : level_blocks_[static_cast<std::size_t>(k)]) {
     const double* u = t_.cells(in.x, b);
     const double* v = t_.cells(in.y, b);
     double* ou = t_.cells(out.x, b);
     double* ov = t_.cells(out.y, b);
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    const double* ex = t_.face_x(eta_, b);
-    const double* ey = t_.face_y(eta_, b);
+    const double* e = t_.cells(eta_, b);
     const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P;
-        const double ew = ex[i + j * (B + 1)], ee = ex[i + 1 + j * (B + 1)];
-        const double es = ey[i + j * B], en = ey[i + (j + 1) * B];
         double off, diag;
-        x_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        x_equation(u, v, e, c, P, off, diag);
         ou[c] = (off - diag * u[c]) * inv_h2 + (helmholtz ? lam[c] * u[c] : 0.0);
-        y_equation(u, v, ew, ee, es, en, c, P, off, diag);
+        y_equation(u, v, e, c, P, off, diag);
         ov[c] = (off - diag * v[c]) * inv_h2 + (helmholtz ? lam[c] * v[c] : 0.0);
       }
   }

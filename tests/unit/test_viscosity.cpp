@@ -63,21 +63,17 @@ Solved solve(int level, int inner) {
   auto u = t.add_vector("u");
   auto b = t.add_vector("b");
   auto lam = t.add_scalar("lambda");
-  auto e = t.add_face_vector("eta");
-  for (const auto blk : t.leaves()) {
-    const double h = t.h(blk);
+  auto e = t.add_scalar("eta");
+  for (const auto blk : t.leaves())
     for (int j = 0; j < 8; ++j)
       for (int i = 0; i < 8; ++i) {
         const double x = t.x(blk, i), y = t.y(blk, j);
         t.at(b.x, blk, i, j) = rhs_u(x, y);
         t.at(b.y, blk, i, j) = rhs_v(x, y);
         t.at(lam, blk, i, j) = lambda;
+        t.at(e, blk, i, j) = eta(x, y);
       }
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i <= 8; ++i) t.face_x(e, blk)[i + j * 9] = eta(t.x(blk, i) - 0.5 * h, t.y(blk, j));
-    for (int j = 0; j <= 8; ++j)
-      for (int i = 0; i < 8; ++i) t.face_y(e, blk)[i + j * 8] = eta(t.x(blk, i), t.y(blk, j) - 0.5 * h);
-  }
+  for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) t.set_bc(e, side, qf::dirichlet(eta));
   for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) {
     t.set_bc(u.x, side, qf::dirichlet(U));
     t.set_bc(u.y, side, qf::dirichlet(V));

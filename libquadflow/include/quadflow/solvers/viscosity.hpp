@@ -1,31 +1,30 @@
 // The implicit viscous operator on the adaptive tree, a vector problem on the multigrid
 // cycle:
 //     div(2 eta D(u)) + lambda u = b,      D(u) = (grad u + grad u^T) / 2
-// for u = (u, v), eta a face field (viscosity on x- and y-faces), lambda a cell field
-// (-rho / dt for a backward-Euler step, <= 0). Componentwise
-//     d/dx(2 eta du/dx) + d/dy(eta (du/dy + dv/dx)) + lambda u = b_u
-//     d/dx(eta (du/dy + dv/dx)) + d/dy(2 eta dv/dy) + lambda v = b_v
-// Finite volumes as in Poisson: on each face of the leaf tiling, computed once by its owner
-// and synchronised (a coarse face carries the mean of the fine densities), the normal
-// stress 2 eta du_n/dn from the two cells beside the face and the shear stress
-// eta (du_t/dn + du_n/dt), whose tangential derivative averages the centred differences of
-// the two cells beside the face (a 2 x 3 stencil, so the corner ghosts are read). At
-// resolution jumps the ghosts are the tree's bilinear prolongations (conservative, second
-// order overall; the quadratic jump ghost of Poisson is not applied to the vector yet).
+// for u = (u, v), eta a cell field (the viscosity the rheology sets per cell), lambda a cell
+// field (-rho / dt for a backward-Euler step, <= 0). Componentwise
+//     d/dx(2 eta du/dx) + d/dy(tau) + lambda u = b_u,   tau = eta (du/dy + dv/dx)
+//     d/dx(tau) + d/dy(2 eta dv/dy) + lambda v = b_v
+// Finite volumes as in Poisson, on the faces of the leaf tiling (owned once, synchronised):
+// the normal stresses 2 eta du_n/dn on the faces from the two cells beside each (eta the
+// mean of the two), the shear stress tau at the cell vertices from the four cells around
+// each (eta the mean of the four), averaged to a face from its two ends. Why the vertices:
+// the shear part is then the gradient of the sum over vertices of eta (du/dy + dv/dx)^2, a
+// square, so the discrete operator is symmetric and negative definite for any eta, like
+// the continuous one. (A collocated shear with face-averaged cross derivatives, as Basilisk
+// writes it, is not symmetric: across a jump of eta its cross terms, weighted by the
+// difference of two faces' eta, outweigh the diagonal, and the relaxation stalled at a
+// contrast of 1e2 and diverged at 1e6 when measured.)
 //
 // Relaxation is coupled Gauss-Seidel: each cell's u is updated from the x-equation with the
-// current v of its neighbours, then its v from the y-equation, so the cross terms are
-// implicit in the solve (never lagged from an old time level). The coarsest level, the root
-// blocks' grid, is solved directly: its operator (cross terms and boundary conditions
-// included) is assembled by probing the same stencil with coloured unit vectors (9 colours
-// per component: every 3 x 3 neighbourhood sees each colour once) and factorised once.
-// Coarse coefficients as in Poisson: eta restricted as face means, lambda as volume means.
-//
-// Limit, measured: with smooth or mildly varying eta the V(0, 4) cycle converges in 8-10
-// cycles, but across a jump of eta the cross terms (whose coefficient is the difference of
-// the eta of two faces, and which make the operator non-symmetric) outweigh the diagonal:
-// at eta contrasts of 1e2 and more the plain cycle stalls or diverges. The stiff cases of
-// the silo (contrast 1e6) need a symmetric shear discretisation or a Krylov wrapper first.
+// current v around it, then its v from the y-equation, so the cross terms are implicit in
+// the solve (never lagged from an old time level). The coarsest level, the root blocks'
+// grid, is solved directly: its operator, cross terms and boundary conditions included, is
+// assembled by probing the level's stencil with coloured unit vectors (9 colours per
+// component, 4 per direction across a periodic side: every 3 x 3 neighbourhood sees each
+// colour once) and factorised once. Coarse coefficients: eta and lambda volume-averaged.
+// At resolution jumps the ghosts are the tree's bilinear prolongations (conservative,
+// second order overall; Poisson's quadratic jump ghost is not applied to the vector yet).
 #pragma once
 
 #include "quadflow/solvers/multigrid.hpp"
@@ -39,8 +38,9 @@ namespace qf {
 class Viscosity {
 public:
   /// u: the velocity (its boundary conditions, per component, are the problem's); b: the
-  /// right-hand side; eta: face viscosities; lambda: optional (0).
-  Viscosity(Tree& tree, Vector u, Vector b, FaceVector eta, Scalar lambda = {});
+  /// right-hand side; eta: the cell viscosity (its boundary conditions give its ghosts:
+  /// Neumann, the default, extends it outwards); lambda: optional (0).
+  Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda = {});
   ~Viscosity();
   Viscosity(const Viscosity&) = delete;
   Viscosity& operator=(const Viscosity&) = delete;
@@ -66,8 +66,9 @@ private:
 
   Tree& t_;
   Vector u_, b_, r_, e_, probe_, image_;
-  FaceVector eta_, flux_u_, flux_v_;
-  Scalar lambda_;
+  FaceVector flux_u_, flux_v_;
+  Scalar eta_, lambda_;
+  int eta_level_ = -1; // the level grid eta's rings are filled for
   std::vector<std::vector<std::int32_t>> level_blocks_;
   std::unique_ptr<Coarse> coarse_;
   std::vector<double> scratch_;
