@@ -2,6 +2,7 @@
 // solvers/poisson.hpp.
 #include "quadflow/solvers/poisson.hpp"
 
+#include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
 #include <Eigen/SparseCore>
@@ -207,56 +208,19 @@ double Poisson::residual_of(Scalar u, Scalar rhs_field, Scalar out) {
 
 void Poisson::restrict_residual() { t_.restrict_all(r_); }
 
-// ---- BiCGStab preconditioned by one V-cycle ------------------------------------------
+// ---- the verbs BiCGStab needs (solvers/krylov.hpp) ----------------------------------------
 
-namespace {
-/// y = sum of c_k x_k over the leaves (each x_k a cell field)
-template <std::size_t N>
-void combine(Tree& t, Scalar y, const std::array<double, N>& c, const std::array<Scalar, N>& x) {
-  const int B = t.block_size();
-  const auto P = t.stride();
-  for_each_leaf(t, [&](std::int32_t b) {
-    double* out = t.cells(y, b);
-    std::array<const double*, N> in;
-    for (std::size_t k = 0; k < N; ++k) in[k] = t.cells(x[k], b);
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        double v = 0.0;
-        for (std::size_t k = 0; k < N; ++k) v += c[k] * in[k][i + j * P];
-        out[i + j * P] = v;
-      }
-  });
-}
-} // namespace
-
-double Poisson::dot(Scalar x, Scalar y) {
-  const int B = t_.block_size();
-  const auto P = t_.stride();
-  return sum_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    const double* u = t_.cells(x, b);
-    const double* v = t_.cells(y, b);
-    double s = 0.0;
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) s += u[i + j * P] * v[i + j * P];
-    return s;
-  });
+Fields Poisson::work_vector(int k) {
+  while (static_cast<int>(krylov_.size()) <= k) {
+    const auto f = t_.add_scalar(free_name(t_, t_.name(a_) + ".krylov" + std::to_string(krylov_.size())));
+    t_.copy_bc(f, a_, true);
+    krylov_.push_back(f);
+  }
+  return {krylov_[static_cast<std::size_t>(k)]};
 }
 
-double Poisson::max_norm(Scalar x) {
-  const int B = t_.block_size();
-  const auto P = t_.stride();
-  return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    const double* u = t_.cells(x, b);
-    double m = 0.0;
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i)
-        m = (std::abs(u[i + j * P]) > m || std::isnan(u[i + j * P])) ? std::abs(u[i + j * P]) : m;
-    return m;
-  });
-}
-
-void Poisson::precondition(Scalar in, Scalar out, const MGParams& params, MGStats& st) {
-  combine<1>(t_, r_, {1.0}, {in});
+void Poisson::precondition(const Fields& in, const Fields& out, const MGParams& params, MGStats& st) {
+  combine<1>(t_, {r_}, {1.0}, {&in});
   std::fill(t_.data(e_).begin(), t_.data(e_).end(), 0.0);
   restrict_residual();
   coarse_solve();
@@ -266,68 +230,16 @@ void Poisson::precondition(Scalar in, Scalar out, const MGParams& params, MGStat
     st.relaxations += params.nrelax;
   }
   ++st.cycles;
-  combine<1>(t_, out, {1.0}, {e_});
+  const Fields e{e_};
+  combine<1>(t_, out, {1.0}, {&e});
 }
 
-void Poisson::apply(Scalar in, Scalar out) {
-  residual_of(in, Scalar{}, out); // -(A in), in with homogeneous conditions
-  combine<1>(t_, out, {-1.0}, {out});
+void Poisson::apply(const Fields& in, const Fields& out) {
+  residual_of(in[0], Scalar{}, out[0]); // -(A in), in with homogeneous conditions
+  combine<1>(t_, out, {-1.0}, {&out});
 }
 
-MGStats Poisson::solve_bicgstab(const MGParams& params) {
-  const auto start = std::chrono::steady_clock::now();
-  if (krylov_.empty()) {
-    const std::string base = t_.name(a_);
-    for (const char* name : {".k_x", ".k_r", ".k_rhat", ".k_p", ".k_v", ".k_s", ".k_t", ".k_y", ".k_z"}) {
-      const auto f = t_.add_scalar(free_name(t_, base + name));
-      t_.copy_bc(f, a_, true);
-      krylov_.push_back(f);
-    }
-  }
-  const Scalar x = krylov_[0], r = krylov_[1], rhat = krylov_[2], p = krylov_[3], v = krylov_[4],
-               s = krylov_[5], tt = krylov_[6], y = krylov_[7], z = krylov_[8];
-  MGStats st;
-  st.residual_before = residual();
-  const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
-  double true_residual = st.residual_before;
-  // Restarted from the true residual whenever the recurrence's residual has met the target
-  // but the true one has not: with contrasts of 1e6 the two drift apart in round-off.
-  for (int restart = 0; restart < 4 && std::isfinite(true_residual) && true_residual > target &&
-                        st.iterations < params.max_cycles;
-       ++restart) {
-    combine<1>(t_, r, {1.0}, {r_});
-    combine<1>(t_, rhat, {1.0}, {r_});
-    combine<1>(t_, x, {0.0}, {r_});
-    combine<1>(t_, p, {0.0}, {r_});
-    combine<1>(t_, v, {0.0}, {r_});
-    double rho = 1.0, alpha = 1.0, omega = 1.0, res = true_residual;
-    while (std::isfinite(res) && res > target && st.iterations < params.max_cycles) {
-      const double rho_new = dot(rhat, r);
-      const double beta = (rho_new / rho) * (alpha / omega);
-      rho = rho_new;
-      combine<3>(t_, p, {1.0, beta, -beta * omega}, {r, p, v});
-      precondition(p, y, params, st);
-      apply(y, v);
-      alpha = rho / dot(rhat, v);
-      combine<2>(t_, s, {1.0, -alpha}, {r, v});
-      precondition(s, z, params, st);
-      apply(z, tt);
-      const double tt2 = dot(tt, tt);
-      omega = tt2 > 0.0 ? dot(tt, s) / tt2 : 0.0;
-      combine<3>(t_, x, {1.0, alpha, omega}, {x, y, z});
-      combine<2>(t_, r, {1.0, -omega}, {s, tt});
-      res = max_norm(r);
-      ++st.iterations;
-      if (omega == 0.0 || rho == 0.0) break; // breakdown: restart from the true residual
-    }
-    combine<2>(t_, a_, {1.0, 1.0}, {a_, x});
-    true_residual = residual();
-  }
-  st.residual_after = true_residual;
-  st.converged = std::isfinite(true_residual) && true_residual <= target;
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return st;
-}
+MGStats Poisson::solve_bicgstab(const MGParams& params) { return bicgstab_solve(*this, params); }
 
 void Poisson::relax(int k) {
   const int B = t_.block_size();

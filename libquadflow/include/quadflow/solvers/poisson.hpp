@@ -61,7 +61,14 @@ public:
   double residual();
   Scalar residual_field() const { return r_; }
 
-  // the verbs of the multigrid cycle
+  // the verbs of the multigrid cycle (solvers/multigrid.hpp) and of BiCGStab (krylov.hpp)
+  Tree& tree() { return t_; }
+  std::vector<Scalar> unknown() const { return {a_}; }
+  std::vector<Scalar> residual_fields() const { return {r_}; }
+  std::vector<Scalar> work_vector(int k);
+  void precondition(const std::vector<Scalar>& in, const std::vector<Scalar>& out, const MGParams& params,
+                    MGStats& st);
+  void apply(const std::vector<Scalar>& in, const std::vector<Scalar>& out);
   int depth() const;
   void restrict_residual();
   void coarse_solve();
@@ -73,10 +80,6 @@ private:
   struct Coarse;
   void setup_coarse();
   double residual_of(Scalar a, Scalar b, Scalar r);
-  double dot(Scalar x, Scalar y);
-  double max_norm(Scalar x);
-  void precondition(Scalar in, Scalar out, const MGParams& params, MGStats& st);
-  void apply(Scalar in, Scalar out);
 
   Tree& t_;
   Scalar a_, b_, lambda_, r_, e_;

@@ -1,0 +1,138 @@
+// BiCGStab preconditioned by one multigrid cycle, for any problem on the cycle: the
+// high-contrast cases (coefficients jumping by 1e3 to 1e6), where a geometric coarse grid
+// with averaged coefficients corrects poorly and the plain cycle slows down or stalls.
+//
+// A Krylov vector is a list of cell fields, one per component (1 for Poisson, 2 for the
+// viscous operator), combined on the leaves. Dot products and norms are the tree's
+// deterministic reductions (same bits on any thread count). BiCGStab rather than CG: the
+// sawtooth V(0, nu) cycle is not a symmetric preconditioner, and the jump ghosts make the
+// operators non-symmetric at resolution jumps. The iteration restarts from the true
+// residual when the recurrence's residual has met the tolerance but the true one has not
+// (they drift apart in round-off when the coefficients span 1e6).
+//
+// A Problem provides, besides the cycle's verbs:
+//   Tree& tree();
+//   std::vector<Scalar> unknown(), residual_fields();
+//   std::vector<Scalar> work_vector(int k);     k-th work vector, homogeneous conditions
+//   void precondition(in, out, params, stats);  out = one cycle on the residual `in`
+//   void apply(in, out);                        out = the operator on `in` (homogeneous)
+#pragma once
+
+#include "quadflow/solvers/multigrid.hpp"
+#include "quadflow/tree/iterate.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+namespace qf {
+
+using Fields = std::vector<Scalar>;
+
+/// y = sum_k c[k] x[k] on the leaves, componentwise
+template <std::size_t N>
+void combine(Tree& t, const Fields& y, const std::array<double, N>& c, const std::array<const Fields*, N>& x) {
+  const int B = t.block_size();
+  const auto P = t.stride();
+  for (std::size_t m = 0; m < y.size(); ++m)
+    for_each_leaf(t, [&](std::int32_t b) {
+      double* out = t.cells(y[m], b);
+      std::array<const double*, N> in;
+      for (std::size_t k = 0; k < N; ++k) in[k] = t.cells((*x[k])[m], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          double v = 0.0;
+          for (std::size_t k = 0; k < N; ++k) v += c[k] * in[k][i + j * P];
+          out[i + j * P] = v;
+        }
+    });
+}
+
+/// sum over the leaves and components of x . y (fixed order)
+inline double dot(const Tree& t, const Fields& x, const Fields& y, std::vector<double>& scratch) {
+  const int B = t.block_size();
+  const auto P = t.stride();
+  double s = 0.0;
+  for (std::size_t m = 0; m < x.size(); ++m)
+    s += sum_over_leaves(t, scratch, [&](std::int32_t b) {
+      const double* u = t.cells(x[m], b);
+      const double* v = t.cells(y[m], b);
+      double part = 0.0;
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) part += u[i + j * P] * v[i + j * P];
+      return part;
+    });
+  return s;
+}
+
+/// max over the leaves and components of |x| (NaN propagates)
+inline double max_norm(const Tree& t, const Fields& x, std::vector<double>& scratch) {
+  const int B = t.block_size();
+  const auto P = t.stride();
+  double worst = 0.0;
+  for (const auto f : x) {
+    const double m = max_over_leaves(t, scratch, [&](std::int32_t b) {
+      const double* u = t.cells(f, b);
+      double part = 0.0;
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          const double a = std::abs(u[i + j * P]);
+          part = (a > part || std::isnan(a)) ? a : part;
+        }
+      return part;
+    });
+    worst = (m > worst || std::isnan(m)) ? m : worst;
+  }
+  return worst;
+}
+
+template <class Problem>
+MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
+  const auto start = std::chrono::steady_clock::now();
+  Tree& t = pb.tree();
+  std::vector<double> scratch;
+  const Fields a = pb.unknown(), res = pb.residual_fields();
+  const Fields x = pb.work_vector(0), r = pb.work_vector(1), rhat = pb.work_vector(2), p = pb.work_vector(3),
+               v = pb.work_vector(4), s = pb.work_vector(5), tt = pb.work_vector(6), y = pb.work_vector(7),
+               z = pb.work_vector(8);
+  MGStats st;
+  st.residual_before = pb.residual();
+  const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
+  double true_residual = st.residual_before;
+  for (int restart = 0;
+       restart < 4 && std::isfinite(true_residual) && true_residual > target && st.iterations < params.max_cycles;
+       ++restart) {
+    combine<1>(t, r, {1.0}, {&res});
+    combine<1>(t, rhat, {1.0}, {&res});
+    for (const Fields* f : {&x, &p, &v}) combine<1>(t, *f, {0.0}, {&res});
+    double rho = 1.0, alpha = 1.0, omega = 1.0, norm = true_residual;
+    while (std::isfinite(norm) && norm > target && st.iterations < params.max_cycles) {
+      const double rho_new = dot(t, rhat, r, scratch);
+      const double beta = (rho_new / rho) * (alpha / omega);
+      rho = rho_new;
+      combine<3>(t, p, {1.0, beta, -beta * omega}, {&r, &p, &v});
+      pb.precondition(p, y, params, st);
+      pb.apply(y, v);
+      alpha = rho / dot(t, rhat, v, scratch);
+      combine<2>(t, s, {1.0, -alpha}, {&r, &v});
+      pb.precondition(s, z, params, st);
+      pb.apply(z, tt);
+      const double tt2 = dot(t, tt, tt, scratch);
+      omega = tt2 > 0.0 ? dot(t, tt, s, scratch) / tt2 : 0.0;
+      combine<3>(t, x, {1.0, alpha, omega}, {&x, &y, &z});
+      combine<2>(t, r, {1.0, -omega}, {&s, &tt});
+      norm = max_norm(t, r, scratch);
+      ++st.iterations;
+      if (omega == 0.0 || rho == 0.0) break; // breakdown: restart from the true residual
+    }
+    combine<2>(t, a, {1.0, 1.0}, {&a, &x});
+    true_residual = pb.residual();
+  }
+  st.residual_after = true_residual;
+  st.converged = std::isfinite(true_residual) && true_residual <= target;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return st;
+}
+
+} // namespace qf
