@@ -2,6 +2,7 @@
 // solvers/viscosity.hpp.
 #include "quadflow/solvers/viscosity.hpp"
 
+#include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
 #include <Eigen/SparseCore>
@@ -104,17 +105,19 @@ int Viscosity::depth() const { return t_.topology().depth(); }
 
 MGStats Viscosity::solve(const MGParams& params) { return mg_solve(*this, params); }
 
-double Viscosity::residual() {
+double Viscosity::residual() { return residual_of(u_, b_, r_); }
+
+double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
   const int B = t_.block_size();
   const auto P = t_.stride();
-  t_.fill_ghosts(u_.x, stencil_halo);
-  t_.fill_ghosts(u_.y, stencil_halo);
+  t_.fill_ghosts(vel.x, stencil_halo);
+  t_.fill_ghosts(vel.y, stencil_halo);
   t_.fill_ghosts(eta_, stencil_halo);
   // the stresses on the faces each leaf owns
   for_each_leaf(t_, [&](std::int32_t b) {
     const auto o = t_.owned_faces(b);
-    const double* u = t_.cells(u_.x, b);
-    const double* v = t_.cells(u_.y, b);
+    const double* u = t_.cells(vel.x, b);
+    const double* v = t_.cells(vel.y, b);
     const double* e = t_.cells(eta_, b);
     double* fux = t_.face_x(flux_u_, b);
     double* fuy = t_.face_y(flux_u_, b);
@@ -150,19 +153,19 @@ double Viscosity::residual() {
     const double inv_h = 1.0 / t_.h(b);
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
     for (int m = 0; m < 2; ++m) {
-      const Scalar comp = m ? u_.y : u_.x;
+      const Scalar comp = m ? vel.y : vel.x;
       const FaceVector flux = m ? flux_v_ : flux_u_;
       const double* a = t_.cells(comp, b);
-      const double* rhs = t_.cells(m ? b_.y : b_.x, b);
+      const double* rhs = rhs_field.x.id >= 0 ? t_.cells(m ? rhs_field.y : rhs_field.x, b) : nullptr;
       const double* fx = t_.face_x(flux, b);
       const double* fy = t_.face_y(flux, b);
-      double* r = t_.cells(m ? r_.y : r_.x, b);
+      double* r = t_.cells(m ? out.y : out.x, b);
       for (int j = 0; j < B; ++j)
         for (int i = 0; i < B; ++i) {
           const int c = i + j * P;
           const double div =
               (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
-          r[c] = rhs[c] - div - (helmholtz ? lam[c] * a[c] : 0.0);
+          r[c] = (rhs ? rhs[c] : 0.0) - div - (helmholtz ? lam[c] * a[c] : 0.0);
           const double mag = std::abs(r[c]);
           worst = (mag > worst || std::isnan(mag)) ? mag : worst;
         }
@@ -267,6 +270,42 @@ void Viscosity::apply_correction() {
     }
   });
 }
+
+// ---- the verbs BiCGStab needs (solvers/krylov.hpp) ----------------------------------------
+
+Fields Viscosity::work_vector(int k) {
+  while (static_cast<int>(krylov_.size()) <= k) {
+    const auto v = t_.add_vector(free_name(t_, t_.name(u_.x) + ".vkrylov" + std::to_string(krylov_.size())));
+    t_.copy_bc(v.x, u_.x, true);
+    t_.copy_bc(v.y, u_.y, true);
+    krylov_.push_back(v);
+  }
+  const Vector v = krylov_[static_cast<std::size_t>(k)];
+  return {v.x, v.y};
+}
+
+void Viscosity::precondition(const Fields& in, const Fields& out, const MGParams& params, MGStats& st) {
+  const Fields r{r_.x, r_.y}, e{e_.x, e_.y};
+  combine<1>(t_, r, {1.0}, {&in});
+  std::fill(t_.data(e_.x).begin(), t_.data(e_.x).end(), 0.0);
+  std::fill(t_.data(e_.y).begin(), t_.data(e_.y).end(), 0.0);
+  restrict_residual();
+  coarse_solve();
+  for (int k = 1; k <= depth(); ++k) {
+    prolong_correction(k);
+    for (int n = 0; n < params.nrelax; ++n) relax(k);
+    st.relaxations += params.nrelax;
+  }
+  ++st.cycles;
+  combine<1>(t_, out, {1.0}, {&e});
+}
+
+void Viscosity::apply(const Fields& in, const Fields& out) {
+  residual_of(Vector{in[0], in[1]}, Vector{}, Vector{out[0], out[1]}); // -(A in), homogeneous
+  combine<1>(t_, out, {-1.0}, {&out});
+}
+
+MGStats Viscosity::solve_bicgstab(const MGParams& params) { return bicgstab_solve(*this, params); }
 
 // ---- the exact solve on level 0, assembled by probing ------------------------------------
 

@@ -139,3 +139,43 @@ TEST(Viscosity, SameBitsOnOneAndTwoThreads) {
     EXPECT_EQ(std::memcmp(p.data(), q.data(), p.size() * sizeof(double)), 0);
   }
 }
+
+TEST(Viscosity, ViscosityJumpConvergesWithBiCGStab) {
+  // eta = 100 inside a circle of radius 0.2, 1 outside, lambda = -100, on a tree two levels
+  // finer along the circle: the plain cycle does not reach 1e-8 in 60 cycles, BiCGStab with
+  // one cycle as preconditioner does (12 iterations when measured). Contrasts of 1e6 do not
+  // converge yet (the open part of the viscous solve).
+  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, 8});
+  for (;;) {
+    const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
+      const double dist = std::abs(std::hypot(t.x(b, i), t.y(b, j)) - 0.2);
+      return t.level(b) < 6 || (dist < 0.05 && t.level(b) < 8) ? Decision::refine : Decision::keep;
+    });
+    if (st.refined == 0) break;
+  }
+  auto u = t.add_vector("u");
+  auto b = t.add_vector("b");
+  auto e = t.add_scalar("eta");
+  auto lam = t.add_scalar("lambda");
+  for (const auto blk : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const double x = t.x(blk, i), y = t.y(blk, j);
+        t.at(b.x, blk, i, j) = std::exp(-20 * (x * x + y * y));
+        t.at(b.y, blk, i, j) = x;
+        t.at(e, blk, i, j) = std::hypot(x, y) < 0.2 ? 100.0 : 1.0;
+        t.at(lam, blk, i, j) = -100.0;
+      }
+  for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) {
+    t.set_bc(u.x, side, qf::dirichlet(0.0));
+    t.set_bc(u.y, side, qf::dirichlet(0.0));
+  }
+  qf::Viscosity viscosity(t, u, b, e, lam);
+  qf::MGParams params;
+  params.max_cycles = 20;
+  const auto st = viscosity.solve_bicgstab(params);
+  std::printf("eta jump 1e2: %d iterations (%d cycles), residual %.2e -> %.2e\n", st.iterations, st.cycles,
+              st.residual_before, st.residual_after);
+  EXPECT_TRUE(st.converged);
+  EXPECT_LE(st.residual_after, 1e-8 * st.residual_before);
+}

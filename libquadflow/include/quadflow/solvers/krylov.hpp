@@ -32,7 +32,8 @@ using Fields = std::vector<Scalar>;
 
 /// y = sum_k c[k] x[k] on the leaves, componentwise
 template <std::size_t N>
-void combine(Tree& t, const Fields& y, const std::array<double, N>& c, const std::array<const Fields*, N>& x) {
+void combine(Tree& t, const Fields& y, const std::array<double, N>& c,
+             const std::array<const Fields*, N>& x) {
   const int B = t.block_size();
   const auto P = t.stride();
   for (std::size_t m = 0; m < y.size(); ++m)
@@ -87,8 +88,7 @@ inline double max_norm(const Tree& t, const Fields& x, std::vector<double>& scra
   return worst;
 }
 
-template <class Problem>
-MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
+template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
   const auto start = std::chrono::steady_clock::now();
   Tree& t = pb.tree();
   std::vector<double> scratch;
@@ -100,8 +100,8 @@ MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
   st.residual_before = pb.residual();
   const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
   double true_residual = st.residual_before;
-  for (int restart = 0;
-       restart < 4 && std::isfinite(true_residual) && true_residual > target && st.iterations < params.max_cycles;
+  for (int restart = 0; restart < 4 && std::isfinite(true_residual) && true_residual > target &&
+                        st.iterations < params.max_cycles;
        ++restart) {
     combine<1>(t, r, {1.0}, {&res});
     combine<1>(t, rhat, {1.0}, {&res});

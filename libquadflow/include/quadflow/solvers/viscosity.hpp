@@ -46,10 +46,19 @@ public:
   Viscosity& operator=(const Viscosity&) = delete;
 
   MGStats solve(const MGParams& params = {});
+  /// BiCGStab preconditioned by one cycle (solvers/krylov.hpp), for jumps of eta
+  MGStats solve_bicgstab(const MGParams& params = {});
   /// the residual on the leaves (both components); returns its max norm
   double residual();
 
-  // the verbs of the multigrid cycle
+  // the verbs of the multigrid cycle (solvers/multigrid.hpp) and of BiCGStab (krylov.hpp)
+  Tree& tree() { return t_; }
+  std::vector<Scalar> unknown() const { return {u_.x, u_.y}; }
+  std::vector<Scalar> residual_fields() const { return {r_.x, r_.y}; }
+  std::vector<Scalar> work_vector(int k);
+  void precondition(const std::vector<Scalar>& in, const std::vector<Scalar>& out, const MGParams& params,
+                    MGStats& st);
+  void apply(const std::vector<Scalar>& in, const std::vector<Scalar>& out);
   int depth() const;
   void restrict_residual();
   void coarse_solve();
@@ -60,6 +69,7 @@ public:
 private:
   struct Coarse;
   void setup_coarse();
+  double residual_of(Vector u, Vector b, Vector r);
   /// the level-k operator (the relaxation's stencil) applied to (in.x, in.y), on the level's
   /// blocks, into (out.x, out.y); the ghosts of `in` filled for the cut at k
   void apply_level(int k, Vector in, Vector out);
@@ -72,6 +82,7 @@ private:
   std::vector<std::vector<std::int32_t>> level_blocks_;
   std::unique_ptr<Coarse> coarse_;
   std::vector<double> scratch_;
+  std::vector<Vector> krylov_; // BiCGStab's vectors, made on first use
 };
 
 } // namespace qf
