@@ -153,18 +153,16 @@ double Poisson::residual_of(Scalar u, Scalar rhs_field, Scalar out) {
     double* fy = t_.face_y(flux_, b);
     const double inv_h = 1.0 / t_.h(b);
     const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
-    const auto along = along_face;
-    const auto ghost = jump_ghost;
     if (nb[west] == Tree::Topo::missing || nb[east] == Tree::Topo::missing)
       for (int j = 0; j < B; ++j) {
         const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
         if (nb[west] == Tree::Topo::missing) {
-          const double g = ghost(a[j * P], a[1 + j * P], along(c + (-1) + cj * P, P, sy));
+          const double g = jump_ghost(a[j * P], a[1 + j * P], along_face(c + (-1) + cj * P, P, sy));
           fx[j * (B + 1)] = ax[j * (B + 1)] * (a[j * P] - g) * inv_h;
         }
         if (nb[east] == Tree::Topo::missing) {
           const int ci = (B + ox) >> 1;
-          const double g = ghost(a[B - 1 + j * P], a[B - 2 + j * P], along(c + ci + cj * P, P, sy));
+          const double g = jump_ghost(a[B - 1 + j * P], a[B - 2 + j * P], along_face(c + ci + cj * P, P, sy));
           fx[B + j * (B + 1)] = ax[B + j * (B + 1)] * (g - a[B - 1 + j * P]) * inv_h;
         }
       }
@@ -172,12 +170,13 @@ double Poisson::residual_of(Scalar u, Scalar rhs_field, Scalar out) {
       for (int i = 0; i < B; ++i) {
         const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
         if (nb[south] == Tree::Topo::missing) {
-          const double g = ghost(a[i], a[i + P], along(c + ci - P, 1, sx));
+          const double g = jump_ghost(a[i], a[i + P], along_face(c + ci - P, 1, sx));
           fy[i] = ay[i] * (a[i] - g) * inv_h;
         }
         if (nb[north] == Tree::Topo::missing) {
           const int cj = (B + oy) >> 1;
-          const double g = ghost(a[i + (B - 1) * P], a[i + (B - 2) * P], along(c + ci + cj * P, 1, sx));
+          const double g =
+              jump_ghost(a[i + (B - 1) * P], a[i + (B - 2) * P], along_face(c + ci + cj * P, 1, sx));
           fy[i + B * B] = ay[i + B * B] * (g - a[i + (B - 1) * P]) * inv_h;
         }
       }
