@@ -34,13 +34,6 @@ inline double jump_ghost(double inner, double next, double coarse) {
   return -0.2 * next + (2.0 / 3.0) * inner + (8.0 / 15.0) * coarse;
 }
 
-/// a field name not yet taken, derived from `base`
-std::string free_name(const Tree& t, const std::string& base) {
-  std::string name = base;
-  for (int n = 2; t.find_scalar(name).id >= 0 || t.find_face_vector(name).id >= 0; ++n)
-    name = base + std::to_string(n);
-  return name;
-}
 } // namespace
 
 struct Poisson::Coarse {
@@ -53,12 +46,12 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
   if (a.id < 0 || b.id < 0)
     throw std::invalid_argument("Poisson: the unknown and the right-hand side are required");
   const std::string base = t_.name(a);
-  r_ = t_.add_scalar(free_name(t_, base + ".residual"));
-  e_ = t_.add_scalar(free_name(t_, base + ".correction"));
-  flux_ = t_.add_face_vector(free_name(t_, base + ".flux"));
+  r_ = t_.add_scalar(t_.unused_name(base + ".residual"));
+  e_ = t_.add_scalar(t_.unused_name(base + ".correction"));
+  flux_ = t_.add_face_vector(t_.unused_name(base + ".flux"));
   t_.copy_bc(e_, a_, true);
   if (alpha_.id < 0) {
-    alpha_ = t_.add_face_vector(free_name(t_, base + ".alpha"));
+    alpha_ = t_.add_face_vector(t_.unused_name(base + ".alpha"));
     std::fill(t_.data(alpha_).begin(), t_.data(alpha_).end(), 1.0);
   }
   t_.sync_faces(alpha_);
@@ -82,11 +75,6 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
                          }) > 0.0)
     singular_ = false;
 
-  const auto& topo = t_.topology();
-  level_blocks_.resize(static_cast<std::size_t>(topo.depth()) + 1);
-  for (int k = 0; k <= topo.depth(); ++k)
-    for (std::int32_t blk = 0; blk < topo.level_begin(k + 1); ++blk)
-      if (topo.key(blk).level == k || topo.is_leaf(blk)) level_blocks_[k].push_back(blk);
   setup_coarse();
 }
 
@@ -211,7 +199,7 @@ void Poisson::restrict_residual() { t_.restrict_all(r_); }
 
 Fields Poisson::work_vector(int k) {
   while (static_cast<int>(krylov_.size()) <= k) {
-    const auto f = t_.add_scalar(free_name(t_, t_.name(a_) + ".krylov" + std::to_string(krylov_.size())));
+    const auto f = t_.add_scalar(t_.unused_name(t_.name(a_) + ".krylov" + std::to_string(krylov_.size())));
     t_.copy_bc(f, a_, true);
     krylov_.push_back(f);
   }
@@ -245,8 +233,9 @@ void Poisson::relax(int k) {
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
   const auto& topo = t_.topology();
-  t_.fill_ghosts(e_, t_.cut_plan(k), five_point);
-  const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
+  const auto& plan = t_.cut_plan(k);
+  t_.fill_ghosts(e_, plan, five_point);
+  const auto& blocks = plan.leaves;
   const auto n = static_cast<std::int64_t>(blocks.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t m = 0; m < n; ++m) {

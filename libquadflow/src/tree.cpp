@@ -63,6 +63,13 @@ FaceVector Tree::add_face_vector(const std::string& name) {
   return FaceVector{face_count() - 1};
 }
 
+std::string Tree::unused_name(const std::string& base) const {
+  std::string name = base;
+  for (int n = 2; find_scalar(name).id >= 0 || find_face_vector(name).id >= 0; ++n)
+    name = base + std::to_string(n);
+  return name;
+}
+
 Scalar Tree::find_scalar(const std::string& name) const {
   for (int i = 0; i < scalar_count(); ++i)
     if (cells_[i].name == name) return Scalar{i};
@@ -146,8 +153,10 @@ Tree::FillPlan Tree::plan_fill(int k) const {
       if (nb >= 0 && !plan.leaf[static_cast<std::size_t>(nb)]) restrict[static_cast<std::size_t>(nb)] = 1;
     }
   }
-  for (std::size_t b = 0; b < n; ++b)
+  for (std::size_t b = 0; b < n; ++b) {
     if (fill[b]) plan.fill_order.push_back(static_cast<std::int32_t>(b));
+    if (plan.leaf[b]) plan.leaves.push_back(static_cast<std::int32_t>(b));
+  }
   for (std::size_t b = n; b-- > 0;)
     if (restrict[b]) plan.restrict_order.push_back(static_cast<std::int32_t>(b));
   // where each level starts in the two orders

@@ -59,13 +59,6 @@ inline void y_equation(const double* u, const double* v, const double* e, int c,
   diag = en + es + shear_diag;
 }
 
-std::string free_name(const Tree& t, const std::string& base) {
-  std::string name = base;
-  for (int n = 2; t.find_scalar(name).id >= 0 || t.find_face_vector(name).id >= 0; ++n)
-    name = base + std::to_string(n);
-  return name;
-}
-
 } // namespace
 
 struct Viscosity::Coarse {
@@ -79,23 +72,18 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
   if (u.x.id < 0 || u.y.id < 0 || b.x.id < 0 || b.y.id < 0 || eta.id < 0)
     throw std::invalid_argument("Viscosity: the velocity, the right-hand side and eta are required");
   const std::string base = t_.name(u.x);
-  r_ = t_.add_vector(free_name(t_, base + ".vresidual"));
-  e_ = t_.add_vector(free_name(t_, base + ".vcorrection"));
-  probe_ = t_.add_vector(free_name(t_, base + ".vprobe"));
-  image_ = t_.add_vector(free_name(t_, base + ".vimage"));
-  flux_u_ = t_.add_face_vector(free_name(t_, base + ".vflux_u"));
-  flux_v_ = t_.add_face_vector(free_name(t_, base + ".vflux_v"));
+  r_ = t_.add_vector(t_.unused_name(base + ".vresidual"));
+  e_ = t_.add_vector(t_.unused_name(base + ".vcorrection"));
+  probe_ = t_.add_vector(t_.unused_name(base + ".vprobe"));
+  image_ = t_.add_vector(t_.unused_name(base + ".vimage"));
+  flux_u_ = t_.add_face_vector(t_.unused_name(base + ".vflux_u"));
+  flux_v_ = t_.add_face_vector(t_.unused_name(base + ".vflux_v"));
   t_.copy_bc(e_.x, u_.x, true);
   t_.copy_bc(e_.y, u_.y, true);
   t_.copy_bc(probe_.x, u_.x, true);
   t_.copy_bc(probe_.y, u_.y, true);
   t_.restrict_all(eta_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
-  const auto& topo = t_.topology();
-  level_blocks_.resize(static_cast<std::size_t>(topo.depth()) + 1);
-  for (int k = 0; k <= topo.depth(); ++k)
-    for (std::int32_t blk = 0; blk < topo.level_begin(k + 1); ++blk)
-      if (topo.key(blk).level == k || topo.is_leaf(blk)) level_blocks_[k].push_back(blk);
   setup_coarse();
 }
 
@@ -191,7 +179,7 @@ void Viscosity::relax(int k) {
     t_.fill_ghosts(eta_, plan, stencil_halo);
     eta_level_ = k;
   }
-  const auto& blocks = level_blocks_[static_cast<std::size_t>(k)];
+  const auto& blocks = plan.leaves;
   const auto n = static_cast<std::int64_t>(blocks.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t m = 0; m < n; ++m) {
@@ -225,7 +213,7 @@ void Viscosity::apply_level(int k, Vector in, Vector out) {
   t_.fill_ghosts(in.y, plan, stencil_halo);
   t_.fill_ghosts(eta_, plan, stencil_halo);
   eta_level_ = k;
-  for (const auto b : level_blocks_[static_cast<std::size_t>(k)]) {
+  for (const auto b : plan.leaves) {
     const double* u = t_.cells(in.x, b);
     const double* v = t_.cells(in.y, b);
     double* ou = t_.cells(out.x, b);
@@ -275,7 +263,7 @@ void Viscosity::apply_correction() {
 
 Fields Viscosity::work_vector(int k) {
   while (static_cast<int>(krylov_.size()) <= k) {
-    const auto v = t_.add_vector(free_name(t_, t_.name(u_.x) + ".vkrylov" + std::to_string(krylov_.size())));
+    const auto v = t_.add_vector(t_.unused_name(t_.name(u_.x) + ".vkrylov" + std::to_string(krylov_.size())));
     t_.copy_bc(v.x, u_.x, true);
     t_.copy_bc(v.y, u_.y, true);
     krylov_.push_back(v);

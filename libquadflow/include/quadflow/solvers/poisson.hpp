@@ -84,7 +84,6 @@ private:
   Tree& t_;
   Scalar a_, b_, lambda_, r_, e_;
   FaceVector alpha_, flux_;
-  std::vector<std::vector<std::int32_t>> level_blocks_; // the blocks of each level's grid
   std::unique_ptr<Coarse> coarse_;
   bool singular_ = false; // pure Neumann or periodic without lambda: a is fixed to zero mean
   std::vector<double> scratch_;

@@ -79,7 +79,6 @@ private:
   FaceVector flux_u_, flux_v_;
   Scalar eta_, lambda_;
   int eta_level_ = -1; // the level grid eta's rings are filled for
-  std::vector<std::vector<std::int32_t>> level_blocks_;
   std::unique_ptr<Coarse> coarse_;
   std::vector<double> scratch_;
   std::vector<Vector> krylov_; // BiCGStab's vectors, made on first use

@@ -136,6 +136,9 @@ public:
   int face_count() const { return static_cast<int>(faces_.size()); }
   const std::string& name(Scalar f) const { return cells_[f.id].name; }
   const std::string& name(FaceVector f) const { return faces_[f.id].name; }
+  /// `base`, or `base` with the smallest number appended that no field has taken (for the
+  /// work fields solvers add)
+  std::string unused_name(const std::string& base) const;
   /// the field of that name, or id -1
   Scalar find_scalar(const std::string& name) const;
   FaceVector find_face_vector(const std::string& name) const;
@@ -206,9 +209,11 @@ public:
     std::vector<std::int32_t> restrict_order, fill_order;
     std::vector<std::size_t> restrict_levels, fill_levels; // where each level starts in them
     std::vector<char> leaf;                                // per block: a leaf of the cut
+    std::vector<std::int32_t> leaves;                      // the cut's leaves, in storage order
     std::size_t bytes() const {
       return (restrict_order.capacity() + fill_order.capacity()) * sizeof(std::int32_t) +
-             (restrict_levels.capacity() + fill_levels.capacity()) * sizeof(std::size_t) + leaf.capacity();
+             (restrict_levels.capacity() + fill_levels.capacity()) * sizeof(std::size_t) + leaf.capacity() +
+             leaves.capacity() * sizeof(std::int32_t);
     }
   };
   /// The plan of the tree cut at tree level k (made on first use, kept until the next
