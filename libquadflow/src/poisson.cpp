@@ -2,6 +2,7 @@
 // solvers/poisson.hpp.
 #include "quadflow/solvers/poisson.hpp"
 
+#include "quadflow/solvers/finite_volume.hpp"
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
@@ -170,26 +171,8 @@ double Poisson::residual_of(Scalar u, Scalar rhs_field, Scalar out) {
       }
   });
   t_.sync_faces(flux_);
-  const bool helmholtz = lambda_.id >= 0;
   return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    const double* a = t_.cells(u, b);
-    const double* rhs = rhs_field.id >= 0 ? t_.cells(rhs_field, b) : nullptr;
-    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    const double* fx = t_.face_x(flux_, b);
-    const double* fy = t_.face_y(flux_, b);
-    double* r = t_.cells(out, b);
-    const double inv_h = 1.0 / t_.h(b);
-    double worst = 0.0;
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const int c = i + j * P;
-        const double div =
-            (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
-        r[c] = (rhs ? rhs[c] : 0.0) - div - (helmholtz ? lam[c] * a[c] : 0.0);
-        const double m = std::abs(r[c]);
-        worst = (m > worst || std::isnan(m)) ? m : worst;
-      }
-    return worst;
+    return divergence_residual(t_, b, flux_, u, rhs_field, lambda_, out);
   });
 }
 
@@ -204,21 +187,6 @@ Fields Poisson::work_vector(int k) {
     krylov_.push_back(f);
   }
   return {krylov_[static_cast<std::size_t>(k)]};
-}
-
-void Poisson::precondition(const Fields& in, const Fields& out, const MGParams& params, MGStats& st) {
-  combine<1>(t_, {r_}, {1.0}, {&in});
-  std::fill(t_.data(e_).begin(), t_.data(e_).end(), 0.0);
-  restrict_residual();
-  coarse_solve();
-  for (int k = 1; k <= depth(); ++k) {
-    prolong_correction(k);
-    for (int n = 0; n < params.nrelax; ++n) relax(k);
-    st.relaxations += params.nrelax;
-  }
-  ++st.cycles;
-  const Fields e{e_};
-  combine<1>(t_, out, {1.0}, {&e});
 }
 
 void Poisson::apply(const Fields& in, const Fields& out) {

@@ -2,6 +2,7 @@
 // solvers/viscosity.hpp.
 #include "quadflow/solvers/viscosity.hpp"
 
+#include "quadflow/solvers/finite_volume.hpp"
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
@@ -135,30 +136,10 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
   });
   t_.sync_faces(flux_u_);
   t_.sync_faces(flux_v_);
-  const bool helmholtz = lambda_.id >= 0;
   return max_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    double worst = 0.0;
-    const double inv_h = 1.0 / t_.h(b);
-    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    for (int m = 0; m < 2; ++m) {
-      const Scalar comp = m ? vel.y : vel.x;
-      const FaceVector flux = m ? flux_v_ : flux_u_;
-      const double* a = t_.cells(comp, b);
-      const double* rhs = rhs_field.x.id >= 0 ? t_.cells(m ? rhs_field.y : rhs_field.x, b) : nullptr;
-      const double* fx = t_.face_x(flux, b);
-      const double* fy = t_.face_y(flux, b);
-      double* r = t_.cells(m ? out.y : out.x, b);
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) {
-          const int c = i + j * P;
-          const double div =
-              (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
-          r[c] = (rhs ? rhs[c] : 0.0) - div - (helmholtz ? lam[c] * a[c] : 0.0);
-          const double mag = std::abs(r[c]);
-          worst = (mag > worst || std::isnan(mag)) ? mag : worst;
-        }
-    }
-    return worst;
+    const double ru = divergence_residual(t_, b, flux_u_, vel.x, rhs_field.x, lambda_, out.x);
+    const double rv = divergence_residual(t_, b, flux_v_, vel.y, rhs_field.y, lambda_, out.y);
+    return (rv > ru || std::isnan(rv)) ? rv : ru;
   });
 }
 
@@ -270,22 +251,6 @@ Fields Viscosity::work_vector(int k) {
   }
   const Vector v = krylov_[static_cast<std::size_t>(k)];
   return {v.x, v.y};
-}
-
-void Viscosity::precondition(const Fields& in, const Fields& out, const MGParams& params, MGStats& st) {
-  const Fields r{r_.x, r_.y}, e{e_.x, e_.y};
-  combine<1>(t_, r, {1.0}, {&in});
-  std::fill(t_.data(e_.x).begin(), t_.data(e_.x).end(), 0.0);
-  std::fill(t_.data(e_.y).begin(), t_.data(e_.y).end(), 0.0);
-  restrict_residual();
-  coarse_solve();
-  for (int k = 1; k <= depth(); ++k) {
-    prolong_correction(k);
-    for (int n = 0; n < params.nrelax; ++n) relax(k);
-    st.relaxations += params.nrelax;
-  }
-  ++st.cycles;
-  combine<1>(t_, out, {1.0}, {&e});
 }
 
 void Viscosity::apply(const Fields& in, const Fields& out) {

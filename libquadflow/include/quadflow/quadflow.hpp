@@ -7,6 +7,8 @@
 #include "quadflow/field/intergrid.hpp"
 #include "quadflow/io/snapshot.hpp"
 #include "quadflow/io/state.hpp"
+#include "quadflow/solvers/finite_volume.hpp"
+#include "quadflow/solvers/krylov.hpp"
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/solvers/poisson.hpp"
 #include "quadflow/solvers/viscosity.hpp"

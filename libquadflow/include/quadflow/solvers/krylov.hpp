@@ -12,15 +12,16 @@
 //
 // A Problem provides, besides the cycle's verbs:
 //   Tree& tree();
-//   std::vector<Scalar> unknown(), residual_fields();
+//   std::vector<Scalar> unknown(), residual_fields(), correction_fields();
 //   std::vector<Scalar> work_vector(int k);     k-th work vector, homogeneous conditions
-//   void precondition(in, out, params, stats);  out = one cycle on the residual `in`
 //   void apply(in, out);                        out = the operator on `in` (homogeneous)
+// The preconditioner is one cycle (mg_cycle) from a zero correction on the residual `in`.
 #pragma once
 
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/tree/iterate.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -88,6 +89,17 @@ inline double max_norm(const Tree& t, const Fields& x, std::vector<double>& scra
   return worst;
 }
 
+/// out = one multigrid cycle on the residual `in`, from a zero correction
+template <class Problem>
+void precondition(Problem& pb, const Fields& in, const Fields& out, const MGParams& params, MGStats& st) {
+  Tree& t = pb.tree();
+  const Fields r = pb.residual_fields(), e = pb.correction_fields();
+  combine<1>(t, r, {1.0}, {&in});
+  for (const auto f : e) std::fill(t.data(f).begin(), t.data(f).end(), 0.0);
+  mg_cycle(pb, params, st);
+  combine<1>(t, out, {1.0}, {&e});
+}
+
 template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
   const auto start = std::chrono::steady_clock::now();
   Tree& t = pb.tree();
@@ -112,11 +124,11 @@ template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& par
       const double beta = (rho_new / rho) * (alpha / omega);
       rho = rho_new;
       combine<3>(t, p, {1.0, beta, -beta * omega}, {&r, &p, &v});
-      pb.precondition(p, y, params, st);
+      precondition(pb, p, y, params, st);
       pb.apply(y, v);
       alpha = rho / dot(t, rhat, v, scratch);
       combine<2>(t, s, {1.0, -alpha}, {&r, &v});
-      pb.precondition(s, z, params, st);
+      precondition(pb, s, z, params, st);
       pb.apply(z, tt);
       const double tt2 = dot(t, tt, tt, scratch);
       omega = tt2 > 0.0 ? dot(t, tt, s, scratch) / tt2 : 0.0;

@@ -42,6 +42,19 @@ struct MGStats {
   bool converged = false; ///< false: the cycle cap was reached first (or a NaN appeared)
 };
 
+/// One cycle on the residual the problem holds: restrict it, solve level 0, climb with
+/// prolongation and nrelax relaxations per level. The correction is left on the leaves.
+template <class Problem> void mg_cycle(Problem& p, const MGParams& params, MGStats& st) {
+  p.restrict_residual();
+  p.coarse_solve();
+  for (int k = 1; k <= p.depth(); ++k) {
+    p.prolong_correction(k);
+    for (int n = 0; n < params.nrelax; ++n) p.relax(k);
+    st.relaxations += params.nrelax;
+  }
+  ++st.cycles;
+}
+
 template <class Problem> MGStats mg_solve(Problem& p, const MGParams& params) {
   const auto start = std::chrono::steady_clock::now();
   MGStats st;
@@ -50,16 +63,9 @@ template <class Problem> MGStats mg_solve(Problem& p, const MGParams& params) {
   const double target = params.relative ? params.tolerance * res : params.tolerance;
   while (std::isfinite(res) && (res > target || st.cycles < params.min_cycles) &&
          st.cycles < params.max_cycles) {
-    p.restrict_residual();
-    p.coarse_solve();
-    for (int k = 1; k <= p.depth(); ++k) {
-      p.prolong_correction(k);
-      for (int n = 0; n < params.nrelax; ++n) p.relax(k);
-      st.relaxations += params.nrelax;
-    }
+    mg_cycle(p, params, st);
     p.apply_correction();
     res = p.residual();
-    ++st.cycles;
   }
   st.residual_after = res;
   st.converged = std::isfinite(res) && res <= target;

@@ -56,8 +56,7 @@ public:
   std::vector<Scalar> unknown() const { return {u_.x, u_.y}; }
   std::vector<Scalar> residual_fields() const { return {r_.x, r_.y}; }
   std::vector<Scalar> work_vector(int k);
-  void precondition(const std::vector<Scalar>& in, const std::vector<Scalar>& out, const MGParams& params,
-                    MGStats& st);
+  std::vector<Scalar> correction_fields() const { return {e_.x, e_.y}; }
   void apply(const std::vector<Scalar>& in, const std::vector<Scalar>& out);
   int depth() const;
   void restrict_residual();

@@ -1,0 +1,39 @@
+// The finite-volume residual shared by the solvers: from flux densities on the faces of a
+// leaf (synchronised, so a coarse face holds the mean of the fine ones on it),
+//     r = b - div(F) - lambda a,    div(F) = (F_e - F_w + F_n - F_s) / h
+// on one leaf block; b and lambda may be absent (id -1: zero).
+#pragma once
+
+#include "quadflow/tree/tree.hpp"
+
+#include <cmath>
+#include <cstdint>
+
+namespace qf {
+
+/// Writes the residual of block b into `out`; returns its max norm over the block (NaN
+/// propagates).
+inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scalar a, Scalar rhs, Scalar lambda,
+                                  Scalar out) {
+  const int B = t.block_size();
+  const auto P = t.stride();
+  const double* u = t.cells(a, b);
+  const double* f = rhs.id >= 0 ? t.cells(rhs, b) : nullptr;
+  const double* lam = lambda.id >= 0 ? t.cells(lambda, b) : nullptr;
+  const double* fx = t.face_x(flux, b);
+  const double* fy = t.face_y(flux, b);
+  double* r = t.cells(out, b);
+  const double inv_h = 1.0 / t.h(b);
+  double worst = 0.0;
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      const int c = i + j * P;
+      const double div = (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
+      r[c] = (f ? f[c] : 0.0) - div - (lam ? lam[c] * u[c] : 0.0);
+      const double m = std::abs(r[c]);
+      worst = (m > worst || std::isnan(m)) ? m : worst;
+    }
+  return worst;
+}
+
+} // namespace qf
