@@ -7,6 +7,7 @@ add_library(quadflow
   src/snapshot.cpp
   src/viscosity.cpp
   src/aligned.cpp
+  src/coarse.cpp
   src/tree.cpp
   src/version.cpp
 )

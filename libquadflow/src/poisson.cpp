@@ -6,9 +6,6 @@
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
-#include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
-
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -36,11 +33,6 @@ inline double jump_ghost(double inner, double next, double coarse) {
 }
 
 } // namespace
-
-struct Poisson::Coarse {
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-  Eigen::VectorXd rhs, x;
-};
 
 Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda)
     : t_(tree), a_(a), b_(b), lambda_(lambda), alpha_(alpha) {
@@ -263,10 +255,7 @@ void Poisson::relax(int k) {
 void Poisson::prolong_correction(int k) {
   // the parents' rings, corners included (bilinear reads the diagonal)
   t_.fill_ghosts(e_, t_.cut_plan(k - 1), Halo{1, true});
-  const auto& topo = t_.topology();
-  const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
-#pragma omp parallel for schedule(static)
-  for (std::int32_t b = b0; b < b1; ++b) t_.prolong(e_, b);
+  for_each_level(t_, k, [&](std::int32_t b) { t_.prolong(e_, b); });
 }
 
 void Poisson::apply_correction() {
@@ -280,98 +269,44 @@ void Poisson::apply_correction() {
   });
 }
 
-// ---- the exact solve on level 0 ----------------------------------------------------------
+// ---- the exact solve on level 0 (solvers/coarse.hpp) ------------------------------------
 
-// The level-0 operator assembled from the same stencil as relax(): the root blocks' cells,
-// neighbours across blocks (periodic sides wrap through the topology), and at a side the
-// homogeneous condition's ghost, which is linear in the mirrored cell (ghost = gamma e).
-void Poisson::setup_coarse() {
-  const auto& topo = t_.topology();
+// The relaxation's 5-point stencil as an operator on the root blocks (no jumps on level 0),
+// probed by the coarse solver: out = div(alpha grad in) + lambda in, with in's ghosts from
+// the correction's homogeneous conditions.
+void Poisson::apply_level0(Scalar in, Scalar out) {
   const int B = t_.block_size();
-  const std::int32_t nroot = topo.level_begin(1);
-  const auto cells = static_cast<Eigen::Index>(nroot) * B * B;
-  const auto index = [&](std::int32_t b, int i, int j) {
-    return static_cast<Eigen::Index>(b) * B * B + i + j * B;
-  };
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(static_cast<std::size_t>(cells) * 5);
-  const Domain& d = t_.domain();
-  for (std::int32_t b = 0; b < nroot; ++b) {
-    const double h = t_.h(b), h2 = h * h;
+  const auto P = t_.stride();
+  t_.fill_ghosts(in, t_.cut_plan(0), five_point);
+  for (std::int32_t b = 0; b < t_.topology().level_begin(1); ++b) {
+    const double* e = t_.cells(in, b);
     const double* ax = t_.face_x(alpha_, b);
     const double* ay = t_.face_y(alpha_, b);
     const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
-    const std::int32_t* nb = topo.neighbours(b);
+    double* o = t_.cells(out, b);
+    const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
-        const auto row = index(b, i, j);
-        double diag = lam ? lam[i + j * t_.stride()] : 0.0;
-        // one face: the neighbour cell (di, dj) away, coefficient alpha
-        auto face = [&](int di, int dj, double alpha, int dir, Side side) {
-          int ni = i + di, nj = j + dj;
-          std::int32_t nbk = b;
-          if (ni < 0 || ni >= B || nj < 0 || nj >= B) {
-            nbk = nb[dir];
-            ni = (ni + B) % B;
-            nj = (nj + B) % B;
-          }
-          diag -= alpha / h2;
-          if (nbk >= 0) {
-            entries.emplace_back(row, index(nbk, ni, nj), alpha / h2);
-          } else { // a side: ghost = gamma * this cell
-            const bool vertical = side == Side::left || side == Side::right;
-            const double tc = vertical ? t_.y(b, j) : t_.x(b, i);
-            const double xs = side == Side::left ? d.x0 : d.x0 + d.width();
-            const double ys = side == Side::bottom ? d.y0 : d.y0 + d.height();
-            const double gamma =
-                t_.bc(e_, side).ghost(tc - 0.5 * h, tc + 0.5 * h, 1.0, 0.5 * h, [&](double t) {
-                  return vertical ? std::pair{xs, t} : std::pair{t, ys};
-                });
-            diag += gamma * alpha / h2;
-          }
-        };
-        face(-1, 0, ax[i + j * (B + 1)], west, Side::left);
-        face(1, 0, ax[i + 1 + j * (B + 1)], east, Side::right);
-        face(0, -1, ay[i + j * B], south, Side::bottom);
-        face(0, 1, ay[i + (j + 1) * B], north, Side::top);
-        entries.emplace_back(row, row, diag);
+        const int c = i + j * P;
+        const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+        const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+        o[c] = (aw * (e[c - 1] - e[c]) + ae * (e[c + 1] - e[c]) + as * (e[c - P] - e[c]) +
+                an * (e[c + P] - e[c])) *
+                   inv_h2 +
+               (lam ? lam[c] * e[c] : 0.0);
       }
   }
-  // Pure Neumann (or periodic) without lambda: the operator's null space is the constants.
-  // The system is bordered with the mean: [A 1; 1^T 0] [e; mu] = [r; 0], which gives the
-  // zero-mean correction, mu taking up what is incompatible in r (round-off, for a
-  // compatible right-hand side).
-  const Eigen::Index size = singular_ ? cells + 1 : cells;
-  if (singular_)
-    for (Eigen::Index k = 0; k < cells; ++k) {
-      entries.emplace_back(k, cells, 1.0);
-      entries.emplace_back(cells, k, 1.0);
-    }
-  coarse_ = std::make_unique<Coarse>();
-  Eigen::SparseMatrix<double> m(size, size);
-  m.setFromTriplets(entries.begin(), entries.end());
-  coarse_->lu.compute(m);
-  if (coarse_->lu.info() != Eigen::Success)
-    throw std::runtime_error("Poisson: the coarsest-level operator could not be factorised");
-  coarse_->rhs = Eigen::VectorXd::Zero(size);
 }
 
-void Poisson::coarse_solve() {
-  const int B = t_.block_size();
-  const auto P = t_.stride();
-  const std::int32_t nroot = t_.topology().level_begin(1);
-  for (std::int32_t b = 0; b < nroot; ++b) {
-    const double* r = t_.cells(r_, b);
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i)
-        coarse_->rhs[static_cast<Eigen::Index>(b) * B * B + i + j * B] = r[i + j * P];
-  }
-  coarse_->x = coarse_->lu.solve(coarse_->rhs);
-  for (std::int32_t b = 0; b < nroot; ++b) {
-    double* e = t_.cells(e_, b);
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) e[i + j * P] = coarse_->x[static_cast<Eigen::Index>(b) * B * B + i + j * B];
-  }
+void Poisson::setup_coarse() {
+  const Scalar probe = t_.add_scalar(t_.unused_name(t_.name(a_) + ".probe"));
+  const Scalar image = t_.add_scalar(t_.unused_name(t_.name(a_) + ".image"));
+  t_.copy_bc(probe, a_, true);
+  coarse_ = std::make_unique<CoarseSolver>(
+      t_, std::vector<Scalar>{probe}, std::vector<Scalar>{image}, [&] { apply_level0(probe, image); },
+      singular_);
 }
+
+void Poisson::coarse_solve() { coarse_->solve({r_}, {e_}); }
 
 } // namespace qf

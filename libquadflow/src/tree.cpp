@@ -241,7 +241,7 @@ void Tree::prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0,
     region(cf.ops.prolongation);
 }
 
-void Tree::prolong_block(Scalar f, std::int32_t b) { prolong_ghosts(cells_[f.id], b, 0, B_, 0, B_); }
+void Tree::prolong(Scalar f, std::int32_t b) { prolong_ghosts(cells_[f.id], b, 0, B_, 0, B_); }
 
 // ---- ghost filling -----------------------------------------------------------------------
 
@@ -533,7 +533,7 @@ void Tree::rebuild(std::vector<Key<2>> keys) {
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
     for (std::int32_t b = b0; b < b1; ++b) {
       if (from[b] >= 0) continue;
-      for (int f = 0; f < scalar_count(); ++f) prolong_block(Scalar{f}, b);
+      for (int f = 0; f < scalar_count(); ++f) prolong(Scalar{f}, b);
       for (int f = 0; f < face_count(); ++f) prolong_block_faces(FaceVector{f}, b);
     }
   }

@@ -6,9 +6,6 @@
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
-#include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
-
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -61,12 +58,6 @@ inline void y_equation(const double* u, const double* v, const double* e, int c,
 }
 
 } // namespace
-
-struct Viscosity::Coarse {
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-  Eigen::VectorXd rhs, x;
-  Eigen::Index nx = 0, ny = 0; // the root grid's cells per direction
-};
 
 Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
     : t_(tree), u_(u), b_(b), eta_(eta), lambda_(lambda) {
@@ -218,13 +209,10 @@ void Viscosity::prolong_correction(int k) {
   const auto& plan = t_.cut_plan(k - 1);
   t_.fill_ghosts(e_.x, plan, Halo{1, true});
   t_.fill_ghosts(e_.y, plan, Halo{1, true});
-  const auto& topo = t_.topology();
-  const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
-#pragma omp parallel for schedule(static)
-  for (std::int32_t b = b0; b < b1; ++b) {
+  for_each_level(t_, k, [&](std::int32_t b) {
     t_.prolong(e_.x, b);
     t_.prolong(e_.y, b);
-  }
+  });
 }
 
 void Viscosity::apply_correction() {
@@ -260,86 +248,14 @@ void Viscosity::apply(const Fields& in, const Fields& out) {
 
 MGStats Viscosity::solve_bicgstab(const MGParams& params) { return bicgstab_solve(*this, params); }
 
-// ---- the exact solve on level 0, assembled by probing ------------------------------------
+// ---- the exact solve on level 0 (solvers/coarse.hpp) ------------------------------------
 
 void Viscosity::setup_coarse() {
-  const auto& topo = t_.topology();
-  const int B = t_.block_size();
-  const Domain& d = t_.domain();
-  coarse_ = std::make_unique<Coarse>();
-  const Eigen::Index nx = Eigen::Index(d.nx) * B, ny = Eigen::Index(d.ny) * B;
-  coarse_->nx = nx;
-  coarse_->ny = ny;
-  // colours per direction: 3 (every 3 x 3 neighbourhood sees each once); 4 across a
-  // periodic direction, whose extent (a multiple of B >= 4) 3 may not divide
-  const int cx = d.periodic_x ? 4 : 3, cy = d.periodic_y ? 4 : 3;
-  const auto colour = [&](Eigen::Index gi, Eigen::Index gj) { return int(gi % cx) + cx * int(gj % cy); };
-  const std::int32_t nroot = topo.level_begin(1);
-  const auto global = [&](std::int32_t b, int i, int j, Eigen::Index& gi, Eigen::Index& gj) {
-    gi = Eigen::Index(topo.key(b).x[0]) * B + i;
-    gj = Eigen::Index(topo.key(b).x[1]) * B + j;
-  };
-  std::vector<Eigen::Triplet<double>> entries;
-  for (int m = 0; m < 2; ++m)
-    for (int q = 0; q < cx * cy; ++q) {
-      for (std::int32_t b = 0; b < nroot; ++b)
-        for (int j = 0; j < B; ++j)
-          for (int i = 0; i < B; ++i) {
-            Eigen::Index gi, gj;
-            global(b, i, j, gi, gj);
-            const double on = colour(gi, gj) == q ? 1.0 : 0.0;
-            t_.at(probe_.x, b, i, j) = m == 0 ? on : 0.0;
-            t_.at(probe_.y, b, i, j) = m == 1 ? on : 0.0;
-          }
-      apply_level(0, probe_, image_);
-      for (std::int32_t b = 0; b < nroot; ++b)
-        for (int j = 0; j < B; ++j)
-          for (int i = 0; i < B; ++i) {
-            Eigen::Index gi, gj;
-            global(b, i, j, gi, gj);
-            // the one cell of colour q in the 3 x 3 neighbourhood (wrapped where periodic)
-            for (int dj = -1; dj <= 1; ++dj)
-              for (int di = -1; di <= 1; ++di) {
-                Eigen::Index ni = gi + di, nj = gj + dj;
-                if (d.periodic_x) ni = (ni + nx) % nx;
-                if (d.periodic_y) nj = (nj + ny) % ny;
-                if (ni < 0 || ni >= nx || nj < 0 || nj >= ny || colour(ni, nj) != q) continue;
-                const Eigen::Index column = 2 * (ni + nj * nx) + m;
-                for (int row_comp = 0; row_comp < 2; ++row_comp) {
-                  const double value = t_.at(row_comp ? image_.y : image_.x, b, i, j);
-                  if (value != 0.0) entries.emplace_back(2 * (gi + gj * nx) + row_comp, column, value);
-                }
-              }
-          }
-    }
-  Eigen::SparseMatrix<double> matrix(2 * nx * ny, 2 * nx * ny);
-  matrix.setFromTriplets(entries.begin(), entries.end());
-  coarse_->lu.compute(matrix);
-  if (coarse_->lu.info() != Eigen::Success)
-    throw std::runtime_error("Viscosity: the coarsest-level operator could not be factorised");
-  coarse_->rhs.resize(2 * nx * ny);
+  coarse_ = std::make_unique<CoarseSolver>(
+      t_, std::vector<Scalar>{probe_.x, probe_.y}, std::vector<Scalar>{image_.x, image_.y},
+      [&] { apply_level(0, probe_, image_); }, false);
 }
 
-void Viscosity::coarse_solve() {
-  const auto& topo = t_.topology();
-  const int B = t_.block_size();
-  const std::int32_t nroot = topo.level_begin(1);
-  const auto index = [&](std::int32_t b, int i, int j) {
-    return (Eigen::Index(topo.key(b).x[0]) * B + i) + (Eigen::Index(topo.key(b).x[1]) * B + j) * coarse_->nx;
-  };
-  for (std::int32_t b = 0; b < nroot; ++b)
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        coarse_->rhs[2 * index(b, i, j)] = t_.at(r_.x, b, i, j);
-        coarse_->rhs[2 * index(b, i, j) + 1] = t_.at(r_.y, b, i, j);
-      }
-  coarse_->x = coarse_->lu.solve(coarse_->rhs);
-  for (std::int32_t b = 0; b < nroot; ++b)
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        t_.at(e_.x, b, i, j) = coarse_->x[2 * index(b, i, j)];
-        t_.at(e_.y, b, i, j) = coarse_->x[2 * index(b, i, j) + 1];
-      }
-}
+void Viscosity::coarse_solve() { coarse_->solve({r_.x, r_.y}, {e_.x, e_.y}); }
 
 } // namespace qf

@@ -13,8 +13,8 @@ namespace qf {
 
 /// Writes the residual of block b into `out`; returns its max norm over the block (NaN
 /// propagates).
-inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scalar a, Scalar rhs, Scalar lambda,
-                                  Scalar out) {
+inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scalar a, Scalar rhs,
+                                  Scalar lambda, Scalar out) {
   const int B = t.block_size();
   const auto P = t.stride();
   const double* u = t.cells(a, b);
@@ -28,7 +28,8 @@ inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scal
   for (int j = 0; j < B; ++j)
     for (int i = 0; i < B; ++i) {
       const int c = i + j * P;
-      const double div = (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
+      const double div =
+          (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
       r[c] = (f ? f[c] : 0.0) - div - (lam ? lam[c] * u[c] : 0.0);
       const double m = std::abs(r[c]);
       worst = (m > worst || std::isnan(m)) ? m : worst;

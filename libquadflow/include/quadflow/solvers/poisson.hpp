@@ -14,7 +14,8 @@
 // thread count). Coarse coefficients: alpha on a coarse face is the mean of the fine faces'
 // alpha on it, i.e. the face sum per unit length (restriction of the face field), not an
 // average of cell values, which fails with contrasts of 1e6; lambda is volume-averaged.
-// Level 0, the root blocks' grid, is solved directly (Eigen's sparse LU, factorised once).
+// Level 0, the root blocks' grid, is solved directly (solvers/coarse.hpp: the stencil probed
+// into a sparse matrix, Eigen's sparse LU, factorised once).
 // The correction obeys the homogeneous version of a's boundary conditions.
 //
 // Pure Neumann (or periodic) problems without lambda need a compatible right-hand side (zero
@@ -31,6 +32,7 @@
 // refined blocks follow its owners'.
 #pragma once
 
+#include "quadflow/solvers/coarse.hpp"
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/tree/tree.hpp"
 
@@ -76,14 +78,14 @@ public:
   void apply_correction();
 
 private:
-  struct Coarse;
   void setup_coarse();
+  void apply_level0(Scalar in, Scalar out);
   double residual_of(Scalar a, Scalar b, Scalar r);
 
   Tree& t_;
   Scalar a_, b_, lambda_, r_, e_;
   FaceVector alpha_, flux_;
-  std::unique_ptr<Coarse> coarse_;
+  std::unique_ptr<CoarseSolver> coarse_;
   bool singular_ = false; // pure Neumann or periodic without lambda: a is fixed to zero mean
   std::vector<double> scratch_;
   std::vector<Scalar> krylov_; // BiCGStab's vectors, made on first use

@@ -27,6 +27,7 @@
 // second order overall; Poisson's quadratic jump ghost is not applied to the vector yet).
 #pragma once
 
+#include "quadflow/solvers/coarse.hpp"
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/tree/tree.hpp"
 
@@ -66,7 +67,6 @@ public:
   void apply_correction();
 
 private:
-  struct Coarse;
   void setup_coarse();
   double residual_of(Vector u, Vector b, Vector r);
   /// the level-k operator (the relaxation's stencil) applied to (in.x, in.y), on the level's
@@ -78,7 +78,7 @@ private:
   FaceVector flux_u_, flux_v_;
   Scalar eta_, lambda_;
   int eta_level_ = -1; // the level grid eta's rings are filled for
-  std::unique_ptr<Coarse> coarse_;
+  std::unique_ptr<CoarseSolver> coarse_;
   std::vector<double> scratch_;
   std::vector<Vector> krylov_; // BiCGStab's vectors, made on first use
 };

@@ -32,15 +32,6 @@ template <class F> void for_each_level(const Tree& tree, int k, F&& f) {
   for (std::int32_t b = b0; b < b1; ++b) f(b);
 }
 
-/// f(block, i, j) for every leaf cell, in parallel.
-template <class F> void for_each_leaf_cell(const Tree& tree, F&& f) {
-  const int B = tree.block_size();
-  for_each_leaf(tree, [&](std::int32_t b) {
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) f(b, i, j);
-  });
-}
-
 /// f(block, i, j) for every x-face of the leaf tiling, each once (tree.owned_faces): face i
 /// of row j is the west side of cell (i, j); at a resolution jump the fine faces are visited.
 template <class F> void for_each_face_x(const Tree& tree, F&& f) {

@@ -228,7 +228,7 @@ public:
   void fill_block_ghosts(Scalar f, std::int32_t b, Halo halo = {});
   /// Set the interior of block b from its parent by the field's prolongation (the parent's
   /// ring filled).
-  void prolong(Scalar f, std::int32_t b) { prolong_block(f, b); }
+  void prolong(Scalar f, std::int32_t b);
   /// Make every leaf's copy of a shared face equal to the owner's (a coarse face takes the
   /// mean of the fine faces on it), and restrict faces to refined blocks.
   void sync_faces(FaceVector f);
@@ -260,7 +260,6 @@ private:
   void derive_caches();
   FillPlan plan_fill(int k) const;
   SideBC& side_bc(Scalar f, Side s);
-  void prolong_block(Scalar f, std::int32_t b);
   void prolong_block_faces(FaceVector f, std::int32_t b);
   void restrict_block(Scalar f, std::int32_t b);
   void boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo halo) const;

@@ -1,0 +1,45 @@
+// The exact solve on the coarsest level (the root blocks' grid), shared by the solvers.
+//
+// The level's operator is not written out by hand: it is assembled by probing the same
+// stencil the relaxation uses (the caller's `apply`, with the cut-at-level-0 ghosts and the
+// homogeneous boundary conditions of the correction), so the coarse matrix holds exactly
+// what the relaxation sees, cross terms and boundary conditions included. A stencil that
+// reaches one cell around each cell needs few probes: with colours (gi mod 3, gj mod 3)
+// every 3 x 3 neighbourhood sees each colour once, so 9 probes per component recover every
+// entry (4 colours per direction across a periodic side, whose extent, a multiple of the
+// block size >= 4, 3 may not divide). The matrix is factorised once (Eigen's sparse LU).
+//
+// `bordered` adds the mean as a constraint, [A 1; 1^T 0] [e; mu] = [r; 0], for problems
+// whose null space is the constants (pure Neumann or periodic without lambda): it gives the
+// zero-mean correction, mu taking up what is incompatible in r.
+#pragma once
+
+#include "quadflow/tree/tree.hpp"
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace qf {
+
+class CoarseSolver {
+public:
+  /// probe, image: work fields (one per component) on which apply() acts, image = A probe,
+  /// on the root blocks.
+  CoarseSolver(Tree& tree, const std::vector<Scalar>& probe, const std::vector<Scalar>& image,
+               const std::function<void()>& apply, bool bordered);
+  ~CoarseSolver();
+  /// out = A^{-1} rhs on the root blocks, componentwise
+  void solve(const std::vector<Scalar>& rhs, const std::vector<Scalar>& out);
+
+private:
+  struct Factor;
+  std::ptrdiff_t index(std::int32_t b, int i, int j, std::size_t m) const;
+  Tree& t_;
+  std::size_t components_;
+  std::ptrdiff_t nx_ = 0, ny_ = 0; // the root grid's cells per direction
+  std::unique_ptr<Factor> factor_;
+};
+
+} // namespace qf
