@@ -3,6 +3,7 @@ configure_file(include/quadflow/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/quadflow/version.hpp @ONLY)
 
 add_library(quadflow
+  src/galerkin.cpp
   src/poisson.cpp
   src/snapshot.cpp
   src/viscosity.cpp

@@ -5,7 +5,9 @@ function(qf_unit_test name)
   add_executable(${name} unit/${name}.cpp)
   target_link_libraries(${name} PRIVATE quadflow::quadflow GTest::gtest GTest::gtest_main
                                         $<BUILD_INTERFACE:quadflow_build_options>)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit)
+  # ctest runs two test programs at once on two cores: OpenMP threads that spin at
+  # barriers would then wait for a core the other program holds, so they sleep instead
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit ENVIRONMENT OMP_WAIT_POLICY=passive)
 endfunction()
 
 qf_unit_test(test_key)

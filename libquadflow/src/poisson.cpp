@@ -3,6 +3,7 @@
 #include "quadflow/solvers/poisson.hpp"
 
 #include "quadflow/solvers/finite_volume.hpp"
+#include "quadflow/solvers/galerkin.hpp"
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
@@ -76,6 +77,7 @@ Poisson::~Poisson() = default;
 int Poisson::depth() const { return t_.topology().depth(); }
 
 MGStats Poisson::solve(const MGParams& params) {
+  use_galerkin(params.galerkin);
   const auto st = mg_solve(*this, params);
   if (singular_) { // fix the free constant: a has zero mean over the domain
     const double mean = integral(t_, a_, scratch_) / (t_.domain().width() * t_.domain().height());
@@ -186,69 +188,161 @@ void Poisson::apply(const Fields& in, const Fields& out) {
   combine<1>(t_, out, {-1.0}, {&out});
 }
 
-MGStats Poisson::solve_bicgstab(const MGParams& params) { return bicgstab_solve(*this, params); }
+// ---- the Galerkin preconditioner (solvers/galerkin.hpp) ---------------------------------
 
-void Poisson::relax(int k) {
+// The 5-point stencils of leaf block b, per unit area: alpha on the faces over h^2, lambda
+// on the diagonal. (At a resolution jump the hierarchy's ghosts are the bilinear
+// prolongation; the quadratic jump ghost stays in the operator the Krylov solver applies.)
+void Poisson::leaf_stencils(std::int32_t b, double* out) const {
+  const int B = t_.block_size();
+  const double* ax = t_.face_x(alpha_, b);
+  const double* ay = t_.face_y(alpha_, b);
+  const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+  const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      double* s = out + std::size_t(i + j * B) * 9;
+      const double aw = ax[i + j * (B + 1)] * inv_h2, ae = ax[i + 1 + j * (B + 1)] * inv_h2;
+      const double as = ay[i + j * B] * inv_h2, an = ay[i + (j + 1) * B] * inv_h2;
+      s[3] += aw;
+      s[5] += ae;
+      s[1] += as;
+      s[7] += an;
+      s[4] += -(aw + ae + as + an) + (lam ? lam[i + j * static_cast<int>(t_.stride())] : 0.0);
+    }
+}
+
+GalerkinMG& Poisson::galerkin() {
+  if (singular_)
+    throw std::invalid_argument(
+        "Poisson: the Galerkin preconditioner needs a Dirichlet piece or a lambda (the "
+        "problem is singular)");
+  if (!galerkin_) {
+    if (galerkin_work_.id < 0) {
+      galerkin_work_ = t_.add_scalar(t_.unused_name(t_.name(a_) + ".gwork"));
+      t_.copy_bc(galerkin_work_, a_, true);
+    }
+    galerkin_ = std::make_unique<GalerkinMG>(t_, Fields{e_}, Fields{r_}, Fields{galerkin_work_});
+    galerkin_->build([this](std::int32_t b, double* out) { leaf_stencils(b, out); });
+  }
+  return *galerkin_;
+}
+
+void Poisson::use_galerkin(bool on) {
+  if (on) galerkin();
+  galerkin_mode_ = on;
+}
+
+MGStats Poisson::solve_bicgstab(const MGParams& params) {
+  use_galerkin(params.galerkin);
+  return bicgstab_solve(*this, params);
+}
+
+// CG is preconditioned by the symmetric Galerkin V(nu, nu) cycle (the sawtooth is not
+// symmetric).
+MGStats Poisson::solve_cg(const MGParams& params) {
+  GalerkinMG& mg = galerkin();
+  const int nu = symmetric_relaxations(params);
+  const Fields rhs{r_}, correction{e_};
+  return cg_solve(*this, params, [&](const Fields& in, const Fields& out, MGStats& st) {
+    combine<1>(t_, rhs, {1.0}, {&in});
+    st.relaxations += mg.cycle(nu);
+    ++st.cycles;
+    combine<1>(t_, out, {1.0}, {&correction});
+  });
+}
+
+// The level-k equation of every cell of block b, in lexicographic order or its reverse:
+// op(c, off, diag) with the equation off - diag e_c = h^2 r_c (times h^2: div(alpha grad e)
+// + lambda e = r), the neighbours' e as they are when c is reached (Gauss-Seidel reads the
+// updated ones). Next to a jump the face's ghost is jump_ghost(inner, next, coarse), its
+// weight 2/3 on e_c moved to the diagonal.
+template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, bool reverse, Op&& op) const {
+  const double* e = t_.cells(f, b);
   const int B = t_.block_size();
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
   const auto& topo = t_.topology();
+  const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+  const double* ax = t_.face_x(alpha_, b);
+  const double* ay = t_.face_y(alpha_, b);
+  const double h2 = t_.h(b) * t_.h(b);
+  const std::int32_t* nb = topo.neighbours(b);
+  const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
+  const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
+  if (!(jw || je || js || jn)) {
+    for (int jj = 0; jj < B; ++jj)
+      for (int ii = 0; ii < B; ++ii) {
+        const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
+        const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+        const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+        op(c, aw * e[c - 1] + ae * e[c + 1] + as * e[c - P] + an * e[c + P],
+           aw + ae + as + an - (helmholtz ? lam[c] * h2 : 0.0));
+      }
+    return;
+  }
+  const auto& key = topo.key(b);
+  const double* cp = t_.cells(f, topo.parent(b));
+  const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
+  for (int jj = 0; jj < B; ++jj)
+    for (int ii = 0; ii < B; ++ii) {
+      const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
+      double off = 0.0, diag = -(helmholtz ? lam[c] * h2 : 0.0);
+      auto face = [&](double alpha, bool jump, double neighbour, double next, const double* coarse,
+                      std::ptrdiff_t step, int sign) {
+        if (!jump) {
+          off += alpha * neighbour;
+          diag += alpha;
+        } else {
+          off += alpha * (-0.2 * next + (8.0 / 15.0) * along_face(coarse, step, sign));
+          diag += alpha / 3.0;
+        }
+      };
+      const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
+      const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
+      face(ax[i + j * (B + 1)], jw && i == 0, e[c - 1], e[c + 1], cp - 1 + cj * P, P, sy);
+      face(ax[i + 1 + j * (B + 1)], je && i == B - 1, e[c + 1], e[c - 1], cp + ((B + ox) >> 1) + cj * P, P,
+           sy);
+      face(ay[i + j * B], js && j == 0, e[c - P], e[c + P], cp + ci - P, 1, sx);
+      face(ay[i + (j + 1) * B], jn && j == B - 1, e[c + P], e[c - P], cp + ci + ((B + oy) >> 1) * P, 1, sx);
+      op(c, off, diag);
+    }
+}
+
+void Poisson::relax(int k, bool reverse) {
+  if (galerkin_mode_) {
+    galerkin_->relax_cut(k, reverse);
+    return;
+  }
   const auto& plan = t_.cut_plan(k);
   t_.fill_ghosts(e_, plan, five_point);
   const auto& blocks = plan.leaves;
   const auto n = static_cast<std::int64_t>(blocks.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {
-    const std::int32_t b = blocks[m];
+    const std::int32_t b = blocks[static_cast<std::size_t>(m)];
     double* e = t_.cells(e_, b);
     const double* r = t_.cells(r_, b);
-    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    const double* ax = t_.face_x(alpha_, b);
-    const double* ay = t_.face_y(alpha_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    const std::int32_t* nb = topo.neighbours(b);
-    const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
-    const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
-    if (!(jw || je || js || jn)) {
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) {
-          const int c = i + j * P;
-          const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
-          const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
-          const double num = aw * e[c - 1] + ae * e[c + 1] + as * e[c - P] + an * e[c + P] - h2 * r[c];
-          const double den = aw + ae + as + an - (helmholtz ? lam[c] * h2 : 0.0);
-          e[c] = num / den;
-        }
-      continue;
-    }
-    // next to a jump: the face's ghost is jump_ghost(inner, next, coarse), taken implicitly
-    // in the inner cell (its weight 2/3 moves to the diagonal)
-    const auto& key = topo.key(b);
-    const double* cp = t_.cells(e_, topo.parent(b));
-    const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const int c = i + j * P;
-        double num = -h2 * r[c], den = -(helmholtz ? lam[c] * h2 : 0.0);
-        auto face = [&](double alpha, bool jump, double neighbour, double next, const double* coarse,
-                        std::ptrdiff_t step, int sign) {
-          if (!jump) {
-            num += alpha * neighbour;
-            den += alpha;
-          } else {
-            num += alpha * (-0.2 * next + (8.0 / 15.0) * along_face(coarse, step, sign));
-            den += alpha / 3.0;
-          }
-        };
-        const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
-        const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
-        face(ax[i + j * (B + 1)], jw && i == 0, e[c - 1], e[c + 1], cp - 1 + cj * P, P, sy);
-        face(ax[i + 1 + j * (B + 1)], je && i == B - 1, e[c + 1], e[c - 1], cp + ((B + ox) >> 1) + cj * P, P,
-             sy);
-        face(ay[i + j * B], js && j == 0, e[c - P], e[c + P], cp + ci - P, 1, sx);
-        face(ay[i + (j + 1) * B], jn && j == B - 1, e[c + P], e[c - P], cp + ci + ((B + oy) >> 1) * P, 1, sx);
-        e[c] = num / den;
-      }
+    for_each_equation(b, e_, reverse,
+                      [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; });
+  }
+}
+
+// out = A_k in on the level-k grid: the operator relax(k) solves, jump ghosts included.
+void Poisson::apply_level(int k, Scalar in, Scalar out) {
+  const auto& plan = t_.cut_plan(k);
+  t_.fill_ghosts(in, plan, five_point);
+  const auto& blocks = plan.leaves;
+  const auto n = static_cast<std::int64_t>(blocks.size());
+#pragma omp parallel for schedule(static) if (n > 16)
+  for (std::int64_t m = 0; m < n; ++m) {
+    const std::int32_t b = blocks[static_cast<std::size_t>(m)];
+    const double* e = t_.cells(in, b);
+    double* o = t_.cells(out, b);
+    const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
+    for_each_equation(b, in, false,
+                      [&](int c, double off, double diag) { o[c] = (off - diag * e[c]) * inv_h2; });
   }
 }
 
@@ -271,42 +365,20 @@ void Poisson::apply_correction() {
 
 // ---- the exact solve on level 0 (solvers/coarse.hpp) ------------------------------------
 
-// The relaxation's 5-point stencil as an operator on the root blocks (no jumps on level 0),
-// probed by the coarse solver: out = div(alpha grad in) + lambda in, with in's ghosts from
-// the correction's homogeneous conditions.
-void Poisson::apply_level0(Scalar in, Scalar out) {
-  const int B = t_.block_size();
-  const auto P = t_.stride();
-  t_.fill_ghosts(in, t_.cut_plan(0), five_point);
-  for (std::int32_t b = 0; b < t_.topology().level_begin(1); ++b) {
-    const double* e = t_.cells(in, b);
-    const double* ax = t_.face_x(alpha_, b);
-    const double* ay = t_.face_y(alpha_, b);
-    const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
-    double* o = t_.cells(out, b);
-    const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const int c = i + j * P;
-        const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
-        const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
-        o[c] = (aw * (e[c - 1] - e[c]) + ae * (e[c + 1] - e[c]) + as * (e[c - P] - e[c]) +
-                an * (e[c + P] - e[c])) *
-                   inv_h2 +
-               (lam ? lam[c] * e[c] : 0.0);
-      }
-  }
-}
-
 void Poisson::setup_coarse() {
   const Scalar probe = t_.add_scalar(t_.unused_name(t_.name(a_) + ".probe"));
   const Scalar image = t_.add_scalar(t_.unused_name(t_.name(a_) + ".image"));
   t_.copy_bc(probe, a_, true);
   coarse_ = std::make_unique<CoarseSolver>(
-      t_, std::vector<Scalar>{probe}, std::vector<Scalar>{image}, [&] { apply_level0(probe, image); },
-      singular_);
+      t_, std::vector<Scalar>{probe}, std::vector<Scalar>{image},
+      [this, probe, image] { apply_level(0, probe, image); }, singular_);
 }
 
-void Poisson::coarse_solve() { coarse_->solve({r_}, {e_}); }
+void Poisson::coarse_solve() {
+  if (galerkin_mode_)
+    galerkin_->solve_level0();
+  else
+    coarse_->solve({r_}, {e_});
+}
 
 } // namespace qf

@@ -209,12 +209,15 @@ void Tree::restrict_block(Scalar f, std::int32_t b) {
 }
 
 void Tree::restrict_all(Scalar f) {
-  for (int k = topo_.depth() - 1; k >= 0; --k) {
-    const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
+  for (int k = topo_.depth() - 1; k >= 0; --k) restrict_level(f, k);
+}
+
+void Tree::restrict_level(Scalar f, int k) {
+  if (k < 0 || k >= topo_.depth()) return; // the finest level has no children
+  const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int32_t b = b0; b < b1; ++b)
-      if (!topo_.is_leaf(b)) restrict_block(f, b);
-  }
+  for (std::int32_t b = b0; b < b1; ++b)
+    if (!topo_.is_leaf(b)) restrict_block(f, b);
 }
 
 // Cells [x0, x1) x [y0, y1) of block b (local indices, ghosts allowed) from its parent.

@@ -3,6 +3,7 @@
 #include "quadflow/solvers/viscosity.hpp"
 
 #include "quadflow/solvers/finite_volume.hpp"
+#include "quadflow/solvers/galerkin.hpp"
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
@@ -21,10 +22,14 @@ constexpr Halo stencil_halo{1, true}; // the shear terms read the corner ghosts
 inline double strain(const double* u, const double* v, int c, std::ptrdiff_t P) {
   return (u[c] + u[c - 1] - u[c - P] - u[c - 1 - P]) + (v[c] + v[c - P] - v[c - 1] - v[c - 1 - P]);
 }
-/// eta at the lower-left vertex of cell c: the mean of the four cells around it
+/// eta at the lower-left vertex of cell c: the harmonic mean of the four cells around it
+/// (0 if one of them is 0)
 inline double vertex_eta(const double* e, int c, std::ptrdiff_t P) {
-  return 0.25 * ((e[c] + e[c - 1]) + (e[c - P] + e[c - 1 - P]));
+  const double a = e[c], b = e[c - 1], d = e[c - P], f = e[c - 1 - P];
+  return a > 0.0 && b > 0.0 && d > 0.0 && f > 0.0 ? 4.0 / ((1.0 / a + 1.0 / b) + (1.0 / d + 1.0 / f)) : 0.0;
 }
+/// 2 eta on the face between cells of viscosities a and b: twice their harmonic mean
+inline double face_eta2(double a, double b) { return a + b > 0.0 ? 4.0 * a * b / (a + b) : 0.0; }
 
 /// The x-equation at cell c, times h^2, as off - diag u_c:
 ///   normal stress 2 eta du/dx on the x-faces (eta the mean of the two cells), shear stress
@@ -33,7 +38,7 @@ inline double vertex_eta(const double* e, int c, std::ptrdiff_t P) {
 ///   normal stresses, negative definite: Gauss-Seidel converges whatever the contrast.
 inline void x_equation(const double* u, const double* v, const double* e, int c, std::ptrdiff_t P,
                        double& off, double& diag) {
-  const double ew = e[c] + e[c - 1], ee = e[c] + e[c + 1]; // 2 eta on the faces
+  const double ew = face_eta2(e[c], e[c - 1]), ee = face_eta2(e[c], e[c + 1]); // 2 eta on the faces
   // the four vertices of c: lower-left (c), lower-right (c + 1), upper-left (c + P), upper-right
   const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
   const double tl = vertex_eta(e, c + P, P), tr = vertex_eta(e, c + 1 + P, P);
@@ -47,7 +52,7 @@ inline void x_equation(const double* u, const double* v, const double* e, int c,
 /// The y-equation at cell c, times h^2, as off - diag v_c.
 inline void y_equation(const double* u, const double* v, const double* e, int c, std::ptrdiff_t P,
                        double& off, double& diag) {
-  const double es = e[c] + e[c - P], en = e[c] + e[c + P];
+  const double es = face_eta2(e[c], e[c - P]), en = face_eta2(e[c], e[c + P]);
   const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
   const double tl = vertex_eta(e, c + P, P), tr = vertex_eta(e, c + 1 + P, P);
   const double shear = 0.25 * (er * strain(u, v, c + 1, P) + tr * strain(u, v, c + 1 + P, P) -
@@ -60,10 +65,26 @@ inline void y_equation(const double* u, const double* v, const double* e, int c,
 } // namespace
 
 Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
-    : t_(tree), u_(u), b_(b), eta_(eta), lambda_(lambda) {
+    : t_(tree), u_(u), b_(b), lambda_(lambda) {
   if (u.x.id < 0 || u.y.id < 0 || b.x.id < 0 || b.y.id < 0 || eta.id < 0)
     throw std::invalid_argument("Viscosity: the velocity, the right-hand side and eta are required");
   const std::string base = t_.name(u.x);
+  // eta's own copy, prolonged by injection: a ghost across a resolution jump takes the
+  // coarse cell's viscosity, not a bilinear mix of a stiff and a soft neighbour (which, at
+  // contrasts of 1e2 and more, made the cycles diverge when a jump of eta crossed a jump of
+  // resolution)
+  eta_ = t_.add_scalar(t_.unused_name(base + ".veta"), intergrid_injection());
+  t_.copy_bc(eta_, eta, false);
+  {
+    const int B = t_.block_size();
+    const auto P = t_.stride();
+    for_each_leaf(t_, [&](std::int32_t blk) {
+      const double* from = t_.cells(eta, blk);
+      double* to = t_.cells(eta_, blk);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) to[i + j * P] = from[i + j * P];
+    });
+  }
   r_ = t_.add_vector(t_.unused_name(base + ".vresidual"));
   e_ = t_.add_vector(t_.unused_name(base + ".vcorrection"));
   probe_ = t_.add_vector(t_.unused_name(base + ".vprobe"));
@@ -83,7 +104,10 @@ Viscosity::~Viscosity() = default;
 
 int Viscosity::depth() const { return t_.topology().depth(); }
 
-MGStats Viscosity::solve(const MGParams& params) { return mg_solve(*this, params); }
+MGStats Viscosity::solve(const MGParams& params) {
+  use_galerkin(params.galerkin);
+  return mg_solve(*this, params);
+}
 
 double Viscosity::residual() { return residual_of(u_, b_, r_); }
 
@@ -109,7 +133,7 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
     for (int j = 0; j < B; ++j)
       for (int i = o.xbegin; i < o.xend; ++i) {
         const int c = i + j * P, f = i + j * (B + 1);
-        fux[f] = (e[c] + e[c - 1]) * (u[c] - u[c - 1]) * inv_h;
+        fux[f] = face_eta2(e[c], e[c - 1]) * (u[c] - u[c - 1]) * inv_h;
         fvx[f] =
             0.25 *
             (vertex_eta(e, c, P) * strain(u, v, c, P) + vertex_eta(e, c + P, P) * strain(u, v, c + P, P)) *
@@ -122,7 +146,7 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
             0.25 *
             (vertex_eta(e, c, P) * strain(u, v, c, P) + vertex_eta(e, c + 1, P) * strain(u, v, c + 1, P)) *
             inv_h;
-        fvy[f] = (e[c] + e[c - P]) * (v[c] - v[c - P]) * inv_h;
+        fvy[f] = face_eta2(e[c], e[c - P]) * (v[c] - v[c - P]) * inv_h;
       }
   });
   t_.sync_faces(flux_u_);
@@ -140,7 +164,11 @@ void Viscosity::restrict_residual() {
   eta_level_ = -1; // the residual's fill used the leaves' rings
 }
 
-void Viscosity::relax(int k) {
+void Viscosity::relax(int k, bool reverse) {
+  if (galerkin_mode_) {
+    galerkin_->relax_cut(k, reverse);
+    return;
+  }
   const int B = t_.block_size();
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
@@ -153,9 +181,9 @@ void Viscosity::relax(int k) {
   }
   const auto& blocks = plan.leaves;
   const auto n = static_cast<std::int64_t>(blocks.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {
-    const std::int32_t b = blocks[m];
+    const std::int32_t b = blocks[static_cast<std::size_t>(m)];
     double* u = t_.cells(e_.x, b);
     double* v = t_.cells(e_.y, b);
     const double* ru = t_.cells(r_.x, b);
@@ -163,15 +191,29 @@ void Viscosity::relax(int k) {
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
     const double* e = t_.cells(eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const int c = i + j * P;
+    auto update_u = [&](int c, double shift) {
+      double off, diag;
+      x_equation(u, v, e, c, P, off, diag);
+      u[c] = (off - h2 * ru[c]) / (diag - shift);
+    };
+    auto update_v = [&](int c, double shift) {
+      double off, diag;
+      y_equation(u, v, e, c, P, off, diag);
+      v[c] = (off - h2 * rv[c]) / (diag - shift);
+    };
+    // forward: cell by cell, u then v; reverse (the adjoint sweep): the cells backwards, v
+    // then u
+    for (int jj = 0; jj < B; ++jj)
+      for (int ii = 0; ii < B; ++ii) {
+        const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
         const double shift = helmholtz ? lam[c] * h2 : 0.0;
-        double off, diag;
-        x_equation(u, v, e, c, P, off, diag);
-        u[c] = (off - h2 * ru[c]) / (diag - shift);
-        y_equation(u, v, e, c, P, off, diag);
-        v[c] = (off - h2 * rv[c]) / (diag - shift);
+        if (reverse) {
+          update_v(c, shift);
+          update_u(c, shift);
+        } else {
+          update_u(c, shift);
+          update_v(c, shift);
+        }
       }
   }
 }
@@ -246,7 +288,92 @@ void Viscosity::apply(const Fields& in, const Fields& out) {
   combine<1>(t_, out, {-1.0}, {&out});
 }
 
-MGStats Viscosity::solve_bicgstab(const MGParams& params) { return bicgstab_solve(*this, params); }
+// The stencils of leaf block b for the Galerkin hierarchy: the x_equation and y_equation
+// above, coefficient by coefficient, per unit area (eta's ring filled for the leaves).
+void Viscosity::leaf_stencils(std::int32_t b, double* out) const {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const double* e = t_.cells(eta_, b);
+  const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+  const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      const int c = i + j * static_cast<int>(P);
+      double* s = out + std::size_t(i + j * B) * 4 * 9;
+      auto add = [&](int m, int n, int dx, int dy, double w) {
+        s[(m * 2 + n) * 9 + (dy + 1) * 3 + dx + 1] += w * inv_h2;
+      };
+      // w times the strain at the vertex (vx, vy) of the cell (strain())
+      auto strain_at = [&](int m, int vx, int vy, double w) {
+        add(m, 0, vx, vy, w);
+        add(m, 0, vx - 1, vy, w);
+        add(m, 0, vx, vy - 1, -w);
+        add(m, 0, vx - 1, vy - 1, -w);
+        add(m, 1, vx, vy, w);
+        add(m, 1, vx, vy - 1, w);
+        add(m, 1, vx - 1, vy, -w);
+        add(m, 1, vx - 1, vy - 1, -w);
+      };
+      const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
+      const double tl = vertex_eta(e, c + static_cast<int>(P), P),
+                   tr = vertex_eta(e, c + 1 + static_cast<int>(P), P);
+      const double ee = face_eta2(e[c], e[c + 1]), ew = face_eta2(e[c], e[c - 1]);
+      const double en = face_eta2(e[c], e[c + P]), es = face_eta2(e[c], e[c - P]);
+      add(0, 0, 1, 0, ee);
+      add(0, 0, -1, 0, ew);
+      add(0, 0, 0, 0, -(ee + ew));
+      strain_at(0, 0, 1, 0.25 * tl);
+      strain_at(0, 1, 1, 0.25 * tr);
+      strain_at(0, 0, 0, -0.25 * el);
+      strain_at(0, 1, 0, -0.25 * er);
+      add(1, 1, 0, 1, en);
+      add(1, 1, 0, -1, es);
+      add(1, 1, 0, 0, -(en + es));
+      strain_at(1, 1, 0, 0.25 * er);
+      strain_at(1, 1, 1, 0.25 * tr);
+      strain_at(1, 0, 0, -0.25 * el);
+      strain_at(1, 0, 1, -0.25 * tl);
+      if (lam) {
+        s[0 * 9 + 4] += lam[c];
+        s[3 * 9 + 4] += lam[c];
+      }
+    }
+}
+
+GalerkinMG& Viscosity::galerkin() {
+  if (!galerkin_) {
+    galerkin_ =
+        std::make_unique<GalerkinMG>(t_, Fields{e_.x, e_.y}, Fields{r_.x, r_.y}, Fields{probe_.x, probe_.y});
+    t_.fill_ghosts(eta_, stencil_halo);
+    eta_level_ = -1;
+    galerkin_->build([this](std::int32_t b, double* out) { leaf_stencils(b, out); });
+  }
+  return *galerkin_;
+}
+
+MGStats Viscosity::solve_bicgstab(const MGParams& params) {
+  use_galerkin(params.galerkin);
+  return bicgstab_solve(*this, params);
+}
+
+// CG is preconditioned by the symmetric Galerkin V(nu, nu) cycle (the sawtooth is not
+// symmetric).
+MGStats Viscosity::solve_cg(const MGParams& params) {
+  GalerkinMG& mg = galerkin();
+  const int nu = symmetric_relaxations(params);
+  const Fields rhs{r_.x, r_.y}, correction{e_.x, e_.y};
+  return cg_solve(*this, params, [&](const Fields& in, const Fields& out, MGStats& st) {
+    combine<1>(t_, rhs, {1.0}, {&in});
+    st.relaxations += mg.cycle(nu);
+    ++st.cycles;
+    combine<1>(t_, out, {1.0}, {&correction});
+  });
+}
+
+void Viscosity::use_galerkin(bool on) {
+  if (on) galerkin();
+  galerkin_mode_ = on;
+}
 
 // ---- the exact solve on level 0 (solvers/coarse.hpp) ------------------------------------
 
@@ -256,6 +383,11 @@ void Viscosity::setup_coarse() {
       [&] { apply_level(0, probe_, image_); }, false);
 }
 
-void Viscosity::coarse_solve() { coarse_->solve({r_.x, r_.y}, {e_.x, e_.y}); }
+void Viscosity::coarse_solve() {
+  if (galerkin_mode_)
+    galerkin_->solve_level0();
+  else
+    coarse_->solve({r_.x, r_.y}, {e_.x, e_.y});
+}
 
 } // namespace qf

@@ -140,20 +140,31 @@ TEST(Viscosity, SameBitsOnOneAndTwoThreads) {
   }
 }
 
-TEST(Viscosity, ViscosityJumpConvergesWithBiCGStab) {
-  // eta = 100 inside a circle of radius 0.2, 1 outside, lambda = -100, on a tree two levels
-  // finer along the circle: the plain cycle does not reach 1e-8 in 60 cycles, BiCGStab with
-  // one cycle as preconditioner does (12 iterations when measured). Contrasts of 1e6 do not
-  // converge yet (the open part of the viscous solve).
-  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, 8});
+namespace {
+/// The viscous step of a stiff region in a soft fluid: eta = contrast inside, 1 outside
+/// (or the reverse), lambda = -100, b = (exp(-20 r^2), x), no-slip walls. `inside` says
+/// where the stiff region is; the tree is level 6, refined to level 8 along the circle of
+/// radius 0.2 (`adaptive`), or uniform at level `uniform`.
+struct Jump {
+  std::unique_ptr<qf::Tree> tree;
+  qf::Vector u;
+  std::unique_ptr<qf::Viscosity> viscosity;
+};
+Jump jump_problem(double inner, double outer, const std::function<bool(double, double)>& inside,
+                  int uniform = 0) {
+  Jump p;
+  p.tree = std::make_unique<qf::Tree>(qf::Domain{-0.5, -0.5, 1.0, 1, 1},
+                                      qf::TreeOptions{8, uniform ? uniform : 8});
+  qf::Tree& t = *p.tree;
   for (;;) {
     const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
       const double dist = std::abs(std::hypot(t.x(b, i), t.y(b, j)) - 0.2);
+      if (uniform) return t.level(b) < uniform ? Decision::refine : Decision::keep;
       return t.level(b) < 6 || (dist < 0.05 && t.level(b) < 8) ? Decision::refine : Decision::keep;
     });
     if (st.refined == 0) break;
   }
-  auto u = t.add_vector("u");
+  p.u = t.add_vector("u");
   auto b = t.add_vector("b");
   auto e = t.add_scalar("eta");
   auto lam = t.add_scalar("lambda");
@@ -163,19 +174,92 @@ TEST(Viscosity, ViscosityJumpConvergesWithBiCGStab) {
         const double x = t.x(blk, i), y = t.y(blk, j);
         t.at(b.x, blk, i, j) = std::exp(-20 * (x * x + y * y));
         t.at(b.y, blk, i, j) = x;
-        t.at(e, blk, i, j) = std::hypot(x, y) < 0.2 ? 100.0 : 1.0;
+        t.at(e, blk, i, j) = inside(x, y) ? inner : outer;
         t.at(lam, blk, i, j) = -100.0;
       }
   for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) {
-    t.set_bc(u.x, side, qf::dirichlet(0.0));
-    t.set_bc(u.y, side, qf::dirichlet(0.0));
+    t.set_bc(p.u.x, side, qf::dirichlet(0.0));
+    t.set_bc(p.u.y, side, qf::dirichlet(0.0));
   }
-  qf::Viscosity viscosity(t, u, b, e, lam);
+  p.viscosity = std::make_unique<qf::Viscosity>(t, p.u, b, e, lam);
+  return p;
+}
+const auto disk = [](double x, double y) { return std::hypot(x, y) < 0.2; };
+/// a stiff layer on the bottom wall whose top crosses the refined band, so that the jump of
+/// eta crosses resolution jumps
+const auto layer = [](double x, double y) { return y < -0.1 + 0.1 * std::sin(6 * x); };
+} // namespace
+
+TEST(Viscosity, ViscosityContrastsUpTo1e6ConvergeWithGalerkinBiCGStab) {
+  // BiCGStab preconditioned by the sawtooth cycle on Galerkin coarse operators, to 1e-6
+  // relative on the max norm of the residual (with eta = 1e6, lambda = -100 and h = 1/256
+  // the residual's round-off floor is about 1e-7 relative). Measured iterations: stiff disk
+  // 7, 10, 12 at 1e2, 1e4, 1e6; soft disk 4; stiff layer across resolution jumps 12, 15.
   qf::MGParams params;
-  params.max_cycles = 20;
-  const auto st = viscosity.solve_bicgstab(params);
-  std::printf("eta jump 1e2: %d iterations (%d cycles), residual %.2e -> %.2e\n", st.iterations, st.cycles,
-              st.residual_before, st.residual_after);
-  EXPECT_TRUE(st.converged);
-  EXPECT_LE(st.residual_after, 1e-8 * st.residual_before);
+  params.galerkin = true;
+  params.tolerance = 1e-6;
+  params.max_cycles = 40;
+  struct Case {
+    const char* name;
+    double inner, outer;
+    std::function<bool(double, double)> inside;
+    int cap;
+  };
+  const Case cases[] = {{"stiff disk 1e2", 1e2, 1.0, disk, 12},   {"stiff disk 1e4", 1e4, 1.0, disk, 12},
+                        {"stiff disk 1e6", 1e6, 1.0, disk, 12},   {"soft disk 1e-6", 1e-6, 1.0, disk, 6},
+                        {"stiff layer 1e4", 1e4, 1.0, layer, 16}, {"stiff layer 1e6", 1e6, 1.0, layer, 16}};
+  for (const auto& c : cases) {
+    auto p = jump_problem(c.inner, c.outer, c.inside);
+    const auto st = p.viscosity->solve_bicgstab(params);
+    std::printf("%s: %d iterations (%d cycles), residual %.2e -> %.2e\n", c.name, st.iterations, st.cycles,
+                st.residual_before, st.residual_after);
+    EXPECT_TRUE(st.converged) << c.name;
+    EXPECT_LE(st.iterations, c.cap) << c.name;
+  }
+}
+
+TEST(Viscosity, GalerkinAndRediscretisedCyclesReachTheSameSolution) {
+  // the stiff disk at 1e4: both preconditioners, converged to 1e-8 relative (the round-off
+  // floor is near 3e-9), give the same velocity to 1e-9 of its maximum (measured 2e-11);
+  // the rediscretised cycle needs 21 BiCGStab iterations here, the Galerkin one 13
+  qf::MGParams params;
+  params.tolerance = 1e-8;
+  params.max_cycles = 60;
+  auto a = jump_problem(1e4, 1.0, disk);
+  auto b = jump_problem(1e4, 1.0, disk);
+  const auto sa = a.viscosity->solve_bicgstab(params);
+  params.galerkin = true;
+  const auto sb = b.viscosity->solve_bicgstab(params);
+  ASSERT_TRUE(sa.converged);
+  ASSERT_TRUE(sb.converged);
+  double diff = 0.0, scale = 0.0;
+  for (const auto blk : a.tree->leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i)
+        for (const auto comp : {&qf::Vector::x, &qf::Vector::y}) {
+          const double va = a.tree->at(a.u.*comp, blk, i, j), vb = b.tree->at(b.u.*comp, blk, i, j);
+          diff = std::max(diff, std::abs(va - vb));
+          scale = std::max(scale, std::abs(va));
+        }
+  std::printf("iterations %d and %d; largest difference %.2e of %.2e\n", sa.iterations, sb.iterations, diff,
+              scale);
+  EXPECT_LE(diff, 1e-9 * scale);
+  EXPECT_LT(sb.iterations, sa.iterations);
+}
+
+TEST(Viscosity, ConjugateGradientOnAUniformTree) {
+  // the symmetric case: a uniform tree (no resolution jumps), the operator symmetric and
+  // definite; CG preconditioned by the symmetric Galerkin V(2, 2) cycle reaches 1e-6 in 6
+  // iterations at eta = 1, and the stiff disk of 1e6 in 20 (measured at 128^2 and 256^2)
+  qf::MGParams params;
+  params.tolerance = 1e-6;
+  params.max_cycles = 40;
+  for (const double contrast : {1.0, 1e6}) {
+    auto p = jump_problem(contrast, 1.0, disk, 8);
+    const auto st = p.viscosity->solve_cg(params);
+    std::printf("contrast %.0e: %d CG iterations, residual %.2e -> %.2e\n", contrast, st.iterations,
+                st.residual_before, st.residual_after);
+    EXPECT_TRUE(st.converged);
+    EXPECT_LE(st.iterations, contrast == 1.0 ? 8 : 24);
+  }
 }

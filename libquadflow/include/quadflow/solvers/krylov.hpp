@@ -29,8 +29,6 @@
 
 namespace qf {
 
-using Fields = std::vector<Scalar>;
-
 /// y = sum_k c[k] x[k] on the leaves, componentwise
 template <std::size_t N>
 void combine(Tree& t, const Fields& y, const std::array<double, N>& c,
@@ -100,7 +98,8 @@ void precondition(Problem& pb, const Fields& in, const Fields& out, const MGPara
   combine<1>(t, out, {1.0}, {&e});
 }
 
-template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
+template <class Problem, class Precondition>
+MGStats bicgstab_solve(Problem& pb, const MGParams& params, Precondition&& precondition) {
   const auto start = std::chrono::steady_clock::now();
   Tree& t = pb.tree();
   std::vector<double> scratch;
@@ -124,11 +123,11 @@ template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& par
       const double beta = (rho_new / rho) * (alpha / omega);
       rho = rho_new;
       combine<3>(t, p, {1.0, beta, -beta * omega}, {&r, &p, &v});
-      precondition(pb, p, y, params, st);
+      precondition(p, y, st);
       pb.apply(y, v);
       alpha = rho / dot(t, rhat, v, scratch);
       combine<2>(t, s, {1.0, -alpha}, {&r, &v});
-      precondition(pb, s, z, params, st);
+      precondition(s, z, st);
       pb.apply(z, tt);
       const double tt2 = dot(t, tt, tt, scratch);
       omega = tt2 > 0.0 ? dot(t, tt, s, scratch) / tt2 : 0.0;
@@ -137,6 +136,75 @@ template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& par
       norm = max_norm(t, r, scratch);
       ++st.iterations;
       if (omega == 0.0 || rho == 0.0) break; // breakdown: restart from the true residual
+    }
+    combine<2>(t, a, {1.0, 1.0}, {&a, &x});
+    true_residual = pb.residual();
+  }
+  st.residual_after = true_residual;
+  st.converged = std::isfinite(true_residual) && true_residual <= target;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return st;
+}
+
+template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
+  return bicgstab_solve(pb, params, [&](const Fields& in, const Fields& out, MGStats& st) {
+    precondition(pb, in, out, params, st);
+  });
+}
+
+/// The relaxations per level and direction of CG's symmetric V(nu, nu) cycle: half the
+/// sawtooth's, at least one.
+inline int symmetric_relaxations(const MGParams& params) { return std::max(1, params.nrelax / 2); }
+
+/// Conjugate gradients preconditioned by one symmetric V(nu, nu) cycle, in the flexible
+/// form (Notay 2000): each new direction is A-orthogonalised explicitly against the last
+/// `kept` ones, so that what makes the preconditioner not exactly symmetric (restriction by
+/// volume average, not the transpose of the bilinear prolongation; the jump ghosts) does not
+/// break the conjugacy CG lives on. MGStats::iterations counts the iterations, one cycle
+/// and one operator application each; max_cycles caps them.
+/// `precondition(in, out, stats)` sets out = M in for a symmetric definite M and counts its
+/// cycles in stats; the other overload uses the problem's own V(nu, nu) cycle.
+template <class Problem, class Precondition>
+MGStats cg_solve(Problem& pb, const MGParams& given, Precondition&& precondition, int kept = 4) {
+  const auto start = std::chrono::steady_clock::now();
+  const MGParams& params = given;
+  Tree& t = pb.tree();
+  std::vector<double> scratch;
+  const Fields a = pb.unknown(), res = pb.residual_fields();
+  const Fields x = pb.work_vector(0), r = pb.work_vector(1), z = pb.work_vector(2);
+  std::vector<Fields> d, q; // the kept directions and their images A d, a ring
+  for (int k = 0; k < kept; ++k) {
+    d.push_back(pb.work_vector(3 + 2 * k));
+    q.push_back(pb.work_vector(4 + 2 * k));
+  }
+  std::vector<double> dq(static_cast<std::size_t>(kept), 0.0); // d . A d of each
+  MGStats st;
+  st.residual_before = pb.residual();
+  const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
+  double true_residual = st.residual_before;
+  for (int restart = 0; restart < 4 && std::isfinite(true_residual) && true_residual > target &&
+                        st.iterations < params.max_cycles;
+       ++restart) {
+    combine<1>(t, r, {1.0}, {&res});
+    combine<1>(t, x, {0.0}, {&res});
+    double norm = true_residual;
+    for (int n = 0; std::isfinite(norm) && norm > target && st.iterations < params.max_cycles; ++n) {
+      const auto slot = static_cast<std::size_t>(n % kept);
+      precondition(r, z, st);
+      combine<1>(t, d[slot], {1.0}, {&z});
+      for (int back = 1; back <= std::min(n, kept - 1); ++back) {
+        const auto o = static_cast<std::size_t>((n - back) % kept);
+        const double beta = dot(t, z, q[o], scratch) / dq[o];
+        combine<2>(t, d[slot], {1.0, -beta}, {&d[slot], &d[o]});
+      }
+      pb.apply(d[slot], q[slot]);
+      dq[slot] = dot(t, d[slot], q[slot], scratch);
+      ++st.iterations;
+      if (!(dq[slot] != 0.0) || !std::isfinite(dq[slot])) break; // breakdown: restart
+      const double alpha = dot(t, d[slot], r, scratch) / dq[slot];
+      combine<2>(t, x, {1.0, alpha}, {&x, &d[slot]});
+      combine<2>(t, r, {1.0, -alpha}, {&r, &q[slot]});
+      norm = max_norm(t, r, scratch);
     }
     combine<2>(t, a, {1.0, 1.0}, {&a, &x});
     true_residual = pb.residual();

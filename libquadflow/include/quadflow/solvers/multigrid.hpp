@@ -1,11 +1,13 @@
 // The multigrid cycle, generic: it knows only the verbs of a problem on a hierarchy of
 // levels 0 (coarsest, solved exactly) to depth (the leaves), not what the equation is.
+// The level-k grid is the tree cut at level k: its blocks of level k and the leaves coarser
+// (Basilisk's "level or leaf").
 //
-// Correction scheme, as Gerris and Basilisk: each cycle computes the residual on the leaves,
-// restricts it to every level, solves exactly on level 0, then climbs: on each finer level
-// the correction starts as the prolongation of the coarser one and is relaxed `nrelax`
-// times; the leaves' correction is added to the solution. This is a V(0, nrelax) cycle
-// ("sawtooth"): no smoothing on the way down, the down-leg being the restriction alone.
+// Correction scheme, as Gerris and Basilisk: the sawtooth V(0, nu). The residual on the
+// leaves is restricted to every level, level 0 is solved exactly, and on each finer level
+// the correction starts as the prolongation of the coarser one and is relaxed nu times; the
+// leaves' correction is added to the solution. No smoothing on the way down: the down-leg
+// is the restriction alone. (A symmetric cycle, for CG, is solvers/galerkin.hpp.)
 //
 // A Problem provides:
 //   int depth() const;                 finest level
@@ -13,7 +15,8 @@
 //   void restrict_residual();          residual to every level
 //   void coarse_solve();               exact correction on level 0
 //   void prolong_correction(int k);    level-k correction from level k - 1
-//   void relax(int k);                 one relaxation of the level-k correction
+//   void relax(int k, bool reverse);   one relaxation of the level-k correction (reverse:
+//                                      the cells in the opposite order, the adjoint sweep)
 //   void apply_correction();           solution += leaves' correction
 // Solvers return statistics and never print; the caller logs and decides what a solve that
 // reached its cap means.
@@ -29,7 +32,10 @@ struct MGParams {
   bool relative = true;    ///< tolerance relative to the initial residual (else absolute)
   int max_cycles = 30;
   int min_cycles = 0;
-  int nrelax = 4; ///< relaxations per level and cycle
+  int nrelax = 4; ///< relaxations per level and cycle (CG's symmetric cycle: nrelax / 2 each way)
+  /// the Krylov solvers' preconditioner: the Galerkin cycle (solvers/galerkin.hpp) instead
+  /// of the sawtooth, for coefficient jumps of 1e4 to 1e6
+  bool galerkin = false;
 };
 
 struct MGStats {
@@ -49,7 +55,7 @@ template <class Problem> void mg_cycle(Problem& p, const MGParams& params, MGSta
   p.coarse_solve();
   for (int k = 1; k <= p.depth(); ++k) {
     p.prolong_correction(k);
-    for (int n = 0; n < params.nrelax; ++n) p.relax(k);
+    for (int n = 0; n < params.nrelax; ++n) p.relax(k, false);
     st.relaxations += params.nrelax;
   }
   ++st.cycles;

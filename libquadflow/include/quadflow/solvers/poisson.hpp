@@ -33,6 +33,7 @@
 #pragma once
 
 #include "quadflow/solvers/coarse.hpp"
+#include "quadflow/solvers/galerkin.hpp"
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/tree/tree.hpp"
 
@@ -57,6 +58,8 @@ public:
   /// V-cycles; max_cycles caps the iterations. (BiCGStab rather than CG: the quadratic ghost
   /// at resolution jumps makes the operator non-symmetric there.)
   MGStats solve_bicgstab(const MGParams& params = {});
+  /// CG preconditioned by one symmetric V(nu, nu) cycle (solvers/krylov.hpp)
+  MGStats solve_cg(const MGParams& params = {});
 
   /// The residual b - (div(alpha grad a) + lambda a) on the leaves, into residual_field();
   /// returns its max norm.
@@ -74,18 +77,28 @@ public:
   void restrict_residual();
   void coarse_solve();
   void prolong_correction(int k);
-  void relax(int k);
+  void relax(int k, bool reverse);
   void apply_correction();
 
 private:
   void setup_coarse();
-  void apply_level0(Scalar in, Scalar out);
+  /// the Galerkin hierarchy (solvers/galerkin.hpp), built on first use
+  GalerkinMG& galerkin();
+  void leaf_stencils(std::int32_t b, double* out) const;
+  /// relax and coarse_solve on the Galerkin stencils (params.galerkin) or the rediscretised
+  void use_galerkin(bool on);
+  /// out = the level-k operator (what relax solves) on in
+  void apply_level(int k, Scalar in, Scalar out);
+  template <class Op> void for_each_equation(std::int32_t b, Scalar f, bool reverse, Op&& op) const;
   double residual_of(Scalar a, Scalar b, Scalar r);
 
   Tree& t_;
   Scalar a_, b_, lambda_, r_, e_;
   FaceVector alpha_, flux_;
   std::unique_ptr<CoarseSolver> coarse_;
+  std::unique_ptr<GalerkinMG> galerkin_;
+  Scalar galerkin_work_;
+  bool galerkin_mode_ = false;
   bool singular_ = false; // pure Neumann or periodic without lambda: a is fixed to zero mean
   std::vector<double> scratch_;
   std::vector<Scalar> krylov_; // BiCGStab's vectors, made on first use

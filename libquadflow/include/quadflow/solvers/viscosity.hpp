@@ -28,6 +28,7 @@
 #pragma once
 
 #include "quadflow/solvers/coarse.hpp"
+#include "quadflow/solvers/galerkin.hpp"
 #include "quadflow/solvers/multigrid.hpp"
 #include "quadflow/tree/tree.hpp"
 
@@ -49,6 +50,8 @@ public:
   MGStats solve(const MGParams& params = {});
   /// BiCGStab preconditioned by one cycle (solvers/krylov.hpp), for jumps of eta
   MGStats solve_bicgstab(const MGParams& params = {});
+  /// CG preconditioned by one symmetric V(nu, nu) cycle (solvers/krylov.hpp)
+  MGStats solve_cg(const MGParams& params = {});
   /// the residual on the leaves (both components); returns its max norm
   double residual();
 
@@ -63,11 +66,16 @@ public:
   void restrict_residual();
   void coarse_solve();
   void prolong_correction(int k);
-  void relax(int k);
+  void relax(int k, bool reverse);
   void apply_correction();
 
 private:
   void setup_coarse();
+  /// the Galerkin hierarchy CG is preconditioned with, built on first use
+  GalerkinMG& galerkin();
+  /// relax and coarse_solve on the Galerkin stencils (params.galerkin) or the rediscretised
+  void use_galerkin(bool on);
+  void leaf_stencils(std::int32_t b, double* out) const;
   double residual_of(Vector u, Vector b, Vector r);
   /// the level-k operator (the relaxation's stencil) applied to (in.x, in.y), on the level's
   /// blocks, into (out.x, out.y); the ghosts of `in` filled for the cut at k
@@ -79,6 +87,8 @@ private:
   Scalar eta_, lambda_;
   int eta_level_ = -1; // the level grid eta's rings are filled for
   std::unique_ptr<CoarseSolver> coarse_;
+  std::unique_ptr<GalerkinMG> galerkin_;
+  bool galerkin_mode_ = false;
   std::vector<double> scratch_;
   std::vector<Vector> krylov_; // BiCGStab's vectors, made on first use
 };

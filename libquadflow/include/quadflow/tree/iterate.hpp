@@ -20,7 +20,7 @@ namespace qf {
 template <class F> void for_each_leaf(const Tree& tree, F&& f) {
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t k = 0; k < n; ++k) f(leaves[k]);
 }
 
@@ -28,7 +28,7 @@ template <class F> void for_each_leaf(const Tree& tree, F&& f) {
 template <class F> void for_each_level(const Tree& tree, int k, F&& f) {
   const auto& t = tree.topology();
   const std::int32_t b0 = t.level_begin(k), b1 = t.level_begin(k + 1);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
   for (std::int32_t b = b0; b < b1; ++b) f(b);
 }
 
@@ -60,7 +60,7 @@ template <class F> double sum_over_leaves(const Tree& tree, std::vector<double>&
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
   scratch.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t k = 0; k < n; ++k) scratch[k] = f(leaves[k]);
   double s = 0.0;
   for (std::int64_t k = 0; k < n; ++k) s += scratch[k];
@@ -72,7 +72,7 @@ template <class F> double max_over_leaves(const Tree& tree, std::vector<double>&
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
   scratch.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t k = 0; k < n; ++k) scratch[k] = f(leaves[k]);
   double m = -INFINITY;
   for (std::int64_t k = 0; k < n; ++k) m = (std::isnan(scratch[k]) || scratch[k] > m) ? scratch[k] : m;

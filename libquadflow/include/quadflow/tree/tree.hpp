@@ -73,6 +73,8 @@ struct Vector {
 struct FaceVector {
   int id = -1;
 };
+/// A list of cell fields: the components of a solver's unknown, one field each.
+using Fields = std::vector<Scalar>;
 
 using Array = std::vector<double, AlignedAllocator<double>>;
 
@@ -195,6 +197,8 @@ public:
   // ---- inter-grid --------------------------------------------------------------------
   /// Restrict every refined block from its children, finest first.
   void restrict_all(Scalar f);
+  /// Restrict the refined blocks of tree level k from their children (level k + 1).
+  void restrict_level(Scalar f, int k);
   /// Give every leaf block's ghost ring its values, restricting and prolonging only what
   /// those values depend on: refined blocks then hold their children's restriction only
   /// where a leaf's ring reads them (restrict_all gives them all of it).

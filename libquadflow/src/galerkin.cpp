@@ -1,0 +1,427 @@
+// Galerkin multigrid on the tree's levels; the method and its choices are in
+// solvers/galerkin.hpp.
+#include "quadflow/solvers/galerkin.hpp"
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace qf {
+
+namespace {
+using Topo = Tree::Topo;
+
+/// The bilinear weight of coarse cell I in fine cell X (one direction): 3/4 for its parent
+/// X >> 1, 1/4 for the parent's neighbour on X's side, 0 otherwise.
+inline double bilinear_weight(int X, int I) {
+  const int parent = X >> 1, side = (X & 1) ? 1 : -1;
+  return parent == I ? 0.75 : parent + side == I ? 0.25 : 0.0;
+}
+} // namespace
+
+struct GalerkinMG::Coarse {
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  Eigen::VectorXd rhs, x;
+  std::int64_t nx = 0, ny = 0;
+};
+
+GalerkinMG::GalerkinMG(Tree& tree, Fields e, Fields f, Fields work)
+    : t_(tree), C_(static_cast<int>(e.size())), e_(std::move(e)), f_(std::move(f)), w_(std::move(work)) {
+  if (C_ < 1 || f_.size() != e_.size() || w_.size() != e_.size())
+    throw std::invalid_argument("GalerkinMG: e, f and work need one field per component");
+  for (int n = 0; n < C_; ++n) {
+    const Scalar s = t_.add_scalar(t_.unused_name(t_.name(e_[static_cast<std::size_t>(n)]) + ".fold"));
+    t_.copy_bc(s, e_[static_cast<std::size_t>(n)], true);
+    fold_.push_back(s);
+  }
+}
+
+GalerkinMG::~GalerkinMG() = default;
+
+void GalerkinMG::fill(int k) {
+  for (const auto f : e_) t_.fill_ghosts_level(f, k, Halo{2, true});
+}
+
+// Couplings of the cells of leaf block b to ghosts beyond a side move onto the cells those
+// ghosts mirror, times the ghost's factor (what the tree's fill gives a ghost when the
+// interior is 1 everywhere).
+void GalerkinMG::fold_boundaries(std::int32_t b, double* st) const {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size(), C = C_;
+  const auto P = t_.stride();
+  const bool out_w = topo.neighbour(b, Topo::direction({-1, 0})) == Topo::outside;
+  const bool out_e = topo.neighbour(b, Topo::direction({1, 0})) == Topo::outside;
+  const bool out_s = topo.neighbour(b, Topo::direction({0, -1})) == Topo::outside;
+  const bool out_n = topo.neighbour(b, Topo::direction({0, 1})) == Topo::outside;
+  if (!(out_w || out_e || out_s || out_n)) return;
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      if (i > 0 && i < B - 1 && j > 0 && j < B - 1) continue;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int gx = i + dx, gy = j + dy;
+          const bool bx = (gx < 0 && out_w) || (gx >= B && out_e);
+          const bool by = (gy < 0 && out_s) || (gy >= B && out_n);
+          if (!bx && !by) continue;
+          const int mx = bx ? (gx < 0 ? 0 : B - 1) : gx, my = by ? (gy < 0 ? 0 : B - 1) : gy;
+          for (int n = 0; n < C; ++n) {
+            const double factor = t_.cells(fold_[static_cast<std::size_t>(n)], b)[gx + gy * P];
+            for (int m = 0; m < C; ++m) {
+              double* s = st + ((std::size_t(i + j * B) * C + m) * C + n) * 9;
+              s[(my - j + 1) * 3 + (mx - i + 1)] += factor * s[(dy + 1) * 3 + dx + 1];
+              s[(dy + 1) * 3 + dx + 1] = 0.0;
+            }
+          }
+        }
+    }
+}
+
+void GalerkinMG::build(const LeafStencil& leaf_stencil) {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size(), C = C_, depth = topo.depth();
+  // the ghosts' factors beyond the sides, every level
+  for (const auto s : fold_) {
+    std::fill(t_.data(s).begin(), t_.data(s).end(), 1.0);
+    for (int k = 0; k <= depth; ++k) t_.fill_ghosts_level(s, k, Halo{2, true});
+  }
+  // where each block's stencils go, and how far they reach
+  radius_.assign(static_cast<std::size_t>(t_.blocks()), 1);
+  for (std::int32_t b = 0; b < t_.blocks(); ++b)
+    if (!topo.is_leaf(b)) radius_[static_cast<std::size_t>(b)] = 2;
+  offset_.assign(static_cast<std::size_t>(t_.blocks()), 0);
+  std::int64_t size = 0;
+  for (std::int32_t b = 0; b < t_.blocks(); ++b) {
+    offset_[static_cast<std::size_t>(b)] = size;
+    const int D = 2 * radius(b) + 1;
+    size += std::int64_t(B) * B * C * C * D * D;
+  }
+  coef_.assign(static_cast<std::size_t>(size), 0.0);
+  // the leaves' own, then the Galerkin products from the finest level down
+  const auto leaves = t_.leaves();
+  const auto nleaves = static_cast<std::int64_t>(leaves.size());
+#pragma omp parallel for schedule(static) if (nleaves > 16)
+  for (std::int64_t m = 0; m < nleaves; ++m) {
+    const auto b = leaves[static_cast<std::size_t>(m)];
+    double* st = coef_.data() + offset_[static_cast<std::size_t>(b)];
+    leaf_stencil(b, st);
+    fold_boundaries(b, st);
+  }
+  for (int k = depth - 1; k >= 0; --k) {
+    const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
+    for (std::int32_t p = b0; p < b1; ++p)
+      if (!topo.is_leaf(p)) galerkin(p);
+  }
+  // level 0, assembled from its stencils
+  coarse_ = std::make_unique<Coarse>();
+  const Domain& dom = t_.domain();
+  coarse_->nx = std::int64_t(dom.nx) * B;
+  coarse_->ny = std::int64_t(dom.ny) * B;
+  const auto nx = coarse_->nx, ny = coarse_->ny;
+  std::vector<Eigen::Triplet<double>> entries;
+  for (std::int32_t b = 0; b < topo.level_begin(1); ++b) {
+    const auto& key = topo.key(b);
+    const int R = radius(b), D = 2 * R + 1;
+    const double* st = stencil(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const std::int64_t gx = std::int64_t(key.x[0]) * B + i, gy = std::int64_t(key.x[1]) * B + j;
+        for (int m = 0; m < C; ++m)
+          for (int n = 0; n < C; ++n)
+            for (int dy = -R; dy <= R; ++dy)
+              for (int dx = -R; dx <= R; ++dx) {
+                const double a =
+                    st[((std::size_t(i + j * B) * C + m) * C + n) * D * D + (dy + R) * D + dx + R];
+                if (a == 0.0) continue;
+                std::int64_t x = gx + dx, y = gy + dy;
+                if (dom.periodic_x) x = (x + nx) % nx;
+                if (dom.periodic_y) y = (y + ny) % ny;
+                if (x < 0 || x >= nx || y < 0 || y >= ny)
+                  throw std::logic_error("GalerkinMG: a level-0 coupling beyond a side was not folded");
+                entries.emplace_back(static_cast<Eigen::Index>((gx + gy * nx) * C + m),
+                                     static_cast<Eigen::Index>((x + y * nx) * C + n), a);
+              }
+      }
+  }
+  const auto n = static_cast<Eigen::Index>(nx * ny * C);
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(entries.begin(), entries.end());
+  A.makeCompressed();
+  coarse_->lu.compute(A);
+  if (coarse_->lu.info() != Eigen::Success)
+    throw std::runtime_error("GalerkinMG: the level-0 operator is singular");
+  coarse_->rhs.resize(n);
+  coarse_->x.resize(n);
+}
+
+// The Galerkin stencils of refined block p (tree level k) from the level-(k + 1) stencils:
+// A_p = R A P with P bilinear and R = P^T / 4, row by row. Row I of R gathers the fine
+// cells X = 2I - 1 .. 2I + 2 (those that exist: p's children and its refined neighbours'),
+// weight bilinear_weight(X, I) / 4 per direction; each fine coupling to a cell g is spread
+// by P over g's bilinear coarse cells, which lie within two of I.
+void GalerkinMG::galerkin(std::int32_t p) {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size(), C = C_;
+  const auto P = t_.stride();
+  const bool out_w = topo.neighbour(p, Topo::direction({-1, 0})) == Topo::outside;
+  const bool out_e = topo.neighbour(p, Topo::direction({1, 0})) == Topo::outside;
+  const bool out_s = topo.neighbour(p, Topo::direction({0, -1})) == Topo::outside;
+  const bool out_n = topo.neighbour(p, Topo::direction({0, 1})) == Topo::outside;
+  double* out = coef_.data() + offset_[static_cast<std::size_t>(p)];
+  for (int J = 0; J < B; ++J)
+    for (int I = 0; I < B; ++I) {
+      double* acc = out + std::size_t(I + J * B) * C * C * 25;
+      for (int Y = 2 * J - 1; Y <= 2 * J + 2; ++Y)
+        for (int X = 2 * I - 1; X <= 2 * I + 2; ++X) {
+          const double wr = 0.25 * bilinear_weight(X, I) * bilinear_weight(Y, J);
+          // the fine cell (X, Y): in p's children, or in a refined neighbour's
+          const int sx = X < 0 ? -1 : X >= 2 * B ? 1 : 0, sy = Y < 0 ? -1 : Y >= 2 * B ? 1 : 0;
+          const std::int32_t owner = (sx || sy) ? topo.neighbour(p, Topo::direction({sx, sy})) : p;
+          if (owner < 0 || topo.is_leaf(owner)) continue;
+          const int fx = X - sx * 2 * B, fy = Y - sy * 2 * B;
+          const std::int32_t q = topo.first_child(owner) + (fx >= B ? 1 : 0) + (fy >= B ? 2 : 0);
+          const int i = fx - (fx >= B ? B : 0), j = fy - (fy >= B ? B : 0);
+          const int R = radius(q), D = 2 * R + 1;
+          const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
+          for (int m = 0; m < C; ++m)
+            for (int n = 0; n < C; ++n) {
+              const double* s = sf + (std::size_t(m) * C + n) * D * D;
+              double* a = acc + (std::size_t(m) * C + n) * 25;
+              const double* fold = t_.cells(fold_[static_cast<std::size_t>(n)], p);
+              for (int oy = -R; oy <= R; ++oy)
+                for (int ox = -R; ox <= R; ++ox) {
+                  const double v = s[(oy + R) * D + ox + R];
+                  if (v == 0.0) continue;
+                  const int gx = X + ox, gy = Y + oy;
+                  const int px0 = gx >> 1, py0 = gy >> 1;
+                  const int px1 = px0 + ((gx & 1) ? 1 : -1), py1 = py0 + ((gy & 1) ? 1 : -1);
+                  for (int cy = 0; cy < 2; ++cy)
+                    for (int cx = 0; cx < 2; ++cx) {
+                      int Px = cx ? px1 : px0, Py = cy ? py1 : py0;
+                      double w = wr * v * (cx ? 0.25 : 0.75) * (cy ? 0.25 : 0.75);
+                      // a coarse ghost beyond a side: onto the cell it mirrors
+                      const bool bx = (Px < 0 && out_w) || (Px >= B && out_e);
+                      const bool by = (Py < 0 && out_s) || (Py >= B && out_n);
+                      if (bx || by) {
+                        w *= fold[Px + Py * P];
+                        if (bx) Px = Px < 0 ? 0 : B - 1;
+                        if (by) Py = Py < 0 ? 0 : B - 1;
+                      }
+                      a[(Py - J + 2) * 5 + (Px - I + 2)] += w;
+                    }
+                }
+            }
+        }
+    }
+}
+
+void GalerkinMG::relax(int k, bool reverse) {
+  fill(k);
+  const auto& topo = t_.topology();
+  relax_blocks(nullptr, topo.level_begin(k), topo.level_begin(k + 1) - topo.level_begin(k), reverse);
+}
+
+void GalerkinMG::relax_cut(int k, bool reverse) {
+  const auto& plan = t_.cut_plan(k);
+  for (const auto f : e_) t_.fill_ghosts(f, plan, Halo{2, true});
+  relax_blocks(plan.leaves.data(), 0, static_cast<std::int64_t>(plan.leaves.size()), reverse);
+}
+
+// Point-coupled Gauss-Seidel in each block (the C unknowns of a cell together), the blocks
+// (list[0 .. count), or first .. first + count without a list) in parallel with their
+// ghosts held.
+void GalerkinMG::relax_blocks(const std::int32_t* list, std::int32_t first, std::int64_t count,
+                              bool reverse) {
+  const int B = t_.block_size(), C = C_;
+  const auto P = t_.stride();
+#pragma omp parallel for schedule(static) if (count > 16)
+  for (std::int64_t at = 0; at < count; ++at) {
+    const std::int32_t b = list ? list[at] : first + static_cast<std::int32_t>(at);
+    const int R = radius(b), D = 2 * R + 1;
+    const double* st = stencil(b);
+    double* e[2] = {t_.cells(e_[0], b), C > 1 ? t_.cells(e_[1], b) : nullptr};
+    const double* f[2] = {t_.cells(f_[0], b), C > 1 ? t_.cells(f_[1], b) : nullptr};
+    for (int jj = 0; jj < B; ++jj)
+      for (int ii = 0; ii < B; ++ii) {
+        const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj,
+                  c = i + j * static_cast<int>(P);
+        const double* sc = st + std::size_t(i + j * B) * C * C * D * D;
+        double rhs[2], diag[2][2];
+        for (int m = 0; m < C; ++m) {
+          rhs[m] = f[m][c];
+          for (int n = 0; n < C; ++n) {
+            const double* s = sc + (std::size_t(m) * C + n) * D * D;
+            double sum = 0.0;
+            for (int oy = -R; oy <= R; ++oy)
+              for (int ox = -R; ox <= R; ++ox) sum += s[(oy + R) * D + ox + R] * e[n][c + ox + oy * P];
+            diag[m][n] = s[R * D + R];
+            rhs[m] -= sum - diag[m][n] * e[n][c];
+          }
+        }
+        if (C == 1) {
+          e[0][c] = rhs[0] / diag[0][0];
+        } else {
+          const double det = diag[0][0] * diag[1][1] - diag[0][1] * diag[1][0];
+          e[0][c] = (rhs[0] * diag[1][1] - diag[0][1] * rhs[1]) / det;
+          e[1][c] = (diag[0][0] * rhs[1] - diag[1][0] * rhs[0]) / det;
+        }
+      }
+  }
+}
+
+void GalerkinMG::apply_level(int k, const Fields& in, const Fields& out) {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size(), C = C_;
+  const auto P = t_.stride();
+  for (const auto f : in) t_.fill_ghosts_level(f, k, Halo{2, true});
+  const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
+  for (std::int32_t b = b0; b < b1; ++b) {
+    const int R = radius(b), D = 2 * R + 1;
+    const double* st = stencil(b);
+    for (int m = 0; m < C; ++m) {
+      double* o = t_.cells(out[static_cast<std::size_t>(m)], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          const int c = i + j * static_cast<int>(P);
+          double sum = 0.0;
+          for (int n = 0; n < C; ++n) {
+            const double* s = st + ((std::size_t(i + j * B) * C + m) * C + n) * D * D;
+            const double* v = t_.cells(in[static_cast<std::size_t>(n)], b);
+            for (int oy = -R; oy <= R; ++oy)
+              for (int ox = -R; ox <= R; ++ox) sum += s[(oy + R) * D + ox + R] * v[c + ox + oy * P];
+          }
+          o[c] = sum;
+        }
+    }
+  }
+}
+
+void GalerkinMG::residual(int k) {
+  apply_level(k, e_, w_);
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  for (std::size_t m = 0; m < e_.size(); ++m)
+    for (std::int32_t b = topo.level_begin(k); b < topo.level_begin(k + 1); ++b) {
+      double* w = t_.cells(w_[m], b);
+      const double* f = t_.cells(f_[m], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) w[i + j * P] = f[i + j * P] - w[i + j * P];
+    }
+}
+
+// Full weighting of the level-k residual (in w) onto level k - 1: the refined blocks' f is
+// set; the leaves beside refined blocks gain what the prolongation there would read.
+void GalerkinMG::restrict_to(int k) {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const std::int32_t b0 = topo.level_begin(k - 1), b1 = topo.level_begin(k);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
+  for (std::int32_t p = b0; p < b1; ++p) {
+    const bool leaf = topo.is_leaf(p);
+    if (leaf) {
+      bool beside = false;
+      for (int d = 0; d < Topo::neighbourhood && !beside; ++d) {
+        const auto nb = topo.neighbours(p)[d];
+        beside = nb >= 0 && nb != p && !topo.is_leaf(nb);
+      }
+      if (!beside) continue;
+    }
+    for (std::size_t m = 0; m < e_.size(); ++m) {
+      double* f = t_.cells(f_[m], p);
+      for (int J = 0; J < B; ++J)
+        for (int I = 0; I < B; ++I) {
+          double sum = 0.0;
+          for (int Y = 2 * J - 1; Y <= 2 * J + 2; ++Y)
+            for (int X = 2 * I - 1; X <= 2 * I + 2; ++X) {
+              const int sx = X < 0 ? -1 : X >= 2 * B ? 1 : 0, sy = Y < 0 ? -1 : Y >= 2 * B ? 1 : 0;
+              const std::int32_t owner = (sx || sy) ? topo.neighbour(p, Topo::direction({sx, sy})) : p;
+              if (owner < 0 || topo.is_leaf(owner)) continue;
+              const int fx = X - sx * 2 * B, fy = Y - sy * 2 * B;
+              const std::int32_t q = topo.first_child(owner) + (fx >= B ? 1 : 0) + (fy >= B ? 2 : 0);
+              const int i = fx - (fx >= B ? B : 0), j = fy - (fy >= B ? B : 0);
+              sum += 0.25 * bilinear_weight(X, I) * bilinear_weight(Y, J) * t_.cells(w_[m], q)[i + j * P];
+            }
+          if (leaf)
+            f[I + J * P] += sum;
+          else
+            f[I + J * P] = sum;
+        }
+    }
+  }
+}
+
+void GalerkinMG::prolong_add(int k) {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  fill(k - 1); // the coarser level's final correction, its rings included
+  for (std::size_t m = 0; m < e_.size(); ++m) {
+    const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
+    for (std::int32_t b = b0; b < b1; ++b) {
+      double* e = t_.cells(e_[m], b);
+      double* w = t_.cells(w_[m], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) w[i + j * P] = e[i + j * P];
+      t_.prolong(e_[m], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) e[i + j * P] += w[i + j * P];
+    }
+  }
+}
+
+void GalerkinMG::solve_level0() {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size(), C = C_;
+  const auto P = t_.stride();
+  auto& cs = *coarse_;
+  for (std::int32_t b = 0; b < topo.level_begin(1); ++b) {
+    const auto& key = topo.key(b);
+    for (int m = 0; m < C; ++m) {
+      const double* f = t_.cells(f_[static_cast<std::size_t>(m)], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i)
+          cs.rhs[static_cast<Eigen::Index>(
+              ((std::int64_t(key.x[0]) * B + i) + (std::int64_t(key.x[1]) * B + j) * cs.nx) * C + m)] =
+              f[i + j * P];
+    }
+  }
+  cs.x = cs.lu.solve(cs.rhs);
+  for (std::int32_t b = 0; b < topo.level_begin(1); ++b) {
+    const auto& key = topo.key(b);
+    for (int m = 0; m < C; ++m) {
+      double* e = t_.cells(e_[static_cast<std::size_t>(m)], b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i)
+          e[i + j * P] = cs.x[static_cast<Eigen::Index>(
+              ((std::int64_t(key.x[0]) * B + i) + (std::int64_t(key.x[1]) * B + j) * cs.nx) * C + m)];
+    }
+  }
+}
+
+long GalerkinMG::cycle(int nu) {
+  const int depth = t_.topology().depth();
+  long relaxations = 0;
+  for (const auto f : e_) std::fill(t_.data(f).begin(), t_.data(f).end(), 0.0);
+  for (int k = depth; k >= 1; --k) {
+    for (int n = 0; n < nu; ++n) relax(k, false);
+    relaxations += nu;
+    residual(k);
+    restrict_to(k);
+  }
+  solve_level0();
+  for (int k = 1; k <= depth; ++k) {
+    prolong_add(k);
+    for (int n = 0; n < nu; ++n) relax(k, true);
+    relaxations += nu;
+  }
+  return relaxations;
+}
+
+} // namespace qf
