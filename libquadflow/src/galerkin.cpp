@@ -14,11 +14,48 @@ namespace qf {
 namespace {
 using Topo = Tree::Topo;
 
-/// The bilinear weight of coarse cell I in fine cell X (one direction): 3/4 for its parent
-/// X >> 1, 1/4 for the parent's neighbour on X's side, 0 otherwise.
-inline double bilinear_weight(int X, int I) {
-  const int parent = X >> 1, side = (X & 1) ? 1 : -1;
-  return parent == I ? 0.75 : parent + side == I ? 0.25 : 0.0;
+/// Which sides of a block are sides of the domain.
+struct Sides {
+  bool w, e, s, n;
+};
+Sides domain_sides(const Topo& topo, std::int32_t b) {
+  return {topo.neighbour(b, Topo::direction({-1, 0})) == Topo::outside,
+          topo.neighbour(b, Topo::direction({1, 0})) == Topo::outside,
+          topo.neighbour(b, Topo::direction({0, -1})) == Topo::outside,
+          topo.neighbour(b, Topo::direction({0, 1})) == Topo::outside};
+}
+
+/// Calls add(Px, Py, w) for the bilinear coarse cells of fine cell (X, Y) (fine and coarse
+/// coordinates relative to block p and its children), a coarse ghost beyond a side moved
+/// onto the cell it mirrors with the ghost's factor from `fold` (p's ring).
+template <class Add>
+inline void bilinear_cells(int X, int Y, int B, std::ptrdiff_t P, const Sides& side, const double* fold,
+                           Add&& add) {
+  const int px0 = X >> 1, py0 = Y >> 1;
+  const int px1 = px0 + ((X & 1) ? 1 : -1), py1 = py0 + ((Y & 1) ? 1 : -1);
+  for (int cy = 0; cy < 2; ++cy)
+    for (int cx = 0; cx < 2; ++cx) {
+      int Px = cx ? px1 : px0, Py = cy ? py1 : py0;
+      double w = (cx ? 0.25 : 0.75) * (cy ? 0.25 : 0.75);
+      const bool bx = (Px < 0 && side.w) || (Px >= B && side.e);
+      const bool by = (Py < 0 && side.s) || (Py >= B && side.n);
+      if (bx || by) {
+        w *= fold[Px + Py * P];
+        if (bx) Px = Px < 0 ? 0 : B - 1;
+        if (by) Py = Py < 0 ? 0 : B - 1;
+      }
+      add(Px, Py, w);
+    }
+}
+
+/// Full weighting, the row of R = P^T / 4 for coarse cell (I, J): fine cell (X, Y)'s weight.
+inline double restriction_weight(int X, int Y, int I, int J, int B, std::ptrdiff_t P, const Sides& side,
+                                 const double* fold) {
+  double w = 0.0;
+  bilinear_cells(X, Y, B, P, side, fold, [&](int Px, int Py, double v) {
+    if (Px == I && Py == J) w += v;
+  });
+  return 0.25 * w;
 }
 } // namespace
 
@@ -160,23 +197,19 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
 // The Galerkin stencils of refined block p (tree level k) from the level-(k + 1) stencils:
 // A_p = R A P with P bilinear and R = P^T / 4, row by row. Row I of R gathers the fine
 // cells X = 2I - 1 .. 2I + 2 (those that exist: p's children and its refined neighbours'),
-// weight bilinear_weight(X, I) / 4 per direction; each fine coupling to a cell g is spread
-// by P over g's bilinear coarse cells, which lie within two of I.
+// with the weights of P's column I over 4, folds at the sides included; each fine coupling
+// to a cell g is spread by P over g's bilinear coarse cells, which lie within two of I.
 void GalerkinMG::galerkin(std::int32_t p) {
   const auto& topo = t_.topology();
   const int B = t_.block_size(), C = C_;
   const auto P = t_.stride();
-  const bool out_w = topo.neighbour(p, Topo::direction({-1, 0})) == Topo::outside;
-  const bool out_e = topo.neighbour(p, Topo::direction({1, 0})) == Topo::outside;
-  const bool out_s = topo.neighbour(p, Topo::direction({0, -1})) == Topo::outside;
-  const bool out_n = topo.neighbour(p, Topo::direction({0, 1})) == Topo::outside;
+  const Sides side = domain_sides(topo, p);
   double* out = coef_.data() + offset_[static_cast<std::size_t>(p)];
   for (int J = 0; J < B; ++J)
     for (int I = 0; I < B; ++I) {
       double* acc = out + std::size_t(I + J * B) * C * C * 25;
       for (int Y = 2 * J - 1; Y <= 2 * J + 2; ++Y)
         for (int X = 2 * I - 1; X <= 2 * I + 2; ++X) {
-          const double wr = 0.25 * bilinear_weight(X, I) * bilinear_weight(Y, J);
           // the fine cell (X, Y): in p's children, or in a refined neighbour's
           const int sx = X < 0 ? -1 : X >= 2 * B ? 1 : 0, sy = Y < 0 ? -1 : Y >= 2 * B ? 1 : 0;
           const std::int32_t owner = (sx || sy) ? topo.neighbour(p, Topo::direction({sx, sy})) : p;
@@ -186,7 +219,10 @@ void GalerkinMG::galerkin(std::int32_t p) {
           const int i = fx - (fx >= B ? B : 0), j = fy - (fy >= B ? B : 0);
           const int R = radius(q), D = 2 * R + 1;
           const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
-          for (int m = 0; m < C; ++m)
+          for (int m = 0; m < C; ++m) {
+            const double wr =
+                restriction_weight(X, Y, I, J, B, P, side, t_.cells(fold_[static_cast<std::size_t>(m)], p));
+            if (wr == 0.0) continue;
             for (int n = 0; n < C; ++n) {
               const double* s = sf + (std::size_t(m) * C + n) * D * D;
               double* a = acc + (std::size_t(m) * C + n) * 25;
@@ -195,25 +231,12 @@ void GalerkinMG::galerkin(std::int32_t p) {
                 for (int ox = -R; ox <= R; ++ox) {
                   const double v = s[(oy + R) * D + ox + R];
                   if (v == 0.0) continue;
-                  const int gx = X + ox, gy = Y + oy;
-                  const int px0 = gx >> 1, py0 = gy >> 1;
-                  const int px1 = px0 + ((gx & 1) ? 1 : -1), py1 = py0 + ((gy & 1) ? 1 : -1);
-                  for (int cy = 0; cy < 2; ++cy)
-                    for (int cx = 0; cx < 2; ++cx) {
-                      int Px = cx ? px1 : px0, Py = cy ? py1 : py0;
-                      double w = wr * v * (cx ? 0.25 : 0.75) * (cy ? 0.25 : 0.75);
-                      // a coarse ghost beyond a side: onto the cell it mirrors
-                      const bool bx = (Px < 0 && out_w) || (Px >= B && out_e);
-                      const bool by = (Py < 0 && out_s) || (Py >= B && out_n);
-                      if (bx || by) {
-                        w *= fold[Px + Py * P];
-                        if (bx) Px = Px < 0 ? 0 : B - 1;
-                        if (by) Py = Py < 0 ? 0 : B - 1;
-                      }
-                      a[(Py - J + 2) * 5 + (Px - I + 2)] += w;
-                    }
+                  bilinear_cells(X + ox, Y + oy, B, P, side, fold, [&](int Px, int Py, double w) {
+                    a[(Py - J + 2) * 5 + (Px - I + 2)] += wr * v * w;
+                  });
                 }
             }
+          }
         }
     }
 }
@@ -332,8 +355,10 @@ void GalerkinMG::restrict_to(int k) {
       }
       if (!beside) continue;
     }
+    const Sides side = domain_sides(topo, p);
     for (std::size_t m = 0; m < e_.size(); ++m) {
       double* f = t_.cells(f_[m], p);
+      const double* fold = t_.cells(fold_[m], p);
       for (int J = 0; J < B; ++J)
         for (int I = 0; I < B; ++I) {
           double sum = 0.0;
@@ -345,7 +370,7 @@ void GalerkinMG::restrict_to(int k) {
               const int fx = X - sx * 2 * B, fy = Y - sy * 2 * B;
               const std::int32_t q = topo.first_child(owner) + (fx >= B ? 1 : 0) + (fy >= B ? 2 : 0);
               const int i = fx - (fx >= B ? B : 0), j = fy - (fy >= B ? B : 0);
-              sum += 0.25 * bilinear_weight(X, I) * bilinear_weight(Y, J) * t_.cells(w_[m], q)[i + j * P];
+              sum += restriction_weight(X, Y, I, J, B, P, side, fold) * t_.cells(w_[m], q)[i + j * P];
             }
           if (leaf)
             f[I + J * P] += sum;

@@ -359,8 +359,9 @@ TEST(Poisson, PureNeumannWithACompatibleRightHandSideConverges) {
 TEST(Poisson, HighContrastInclusionConvergesWithBiCGStab) {
   // div(alpha grad a) = exp(-20 r^2), alpha = 1 outside and 1 / contrast inside a circle of
   // radius 0.2 (alpha = 1/rho for a heavy inclusion), harmonic means on faces, on a tree two
-  // levels finer along the circle. BiCGStab with one V(0, 4) cycle as preconditioner: 1e-8
-  // within 12 iterations for contrasts 1e3 and 1e6 (plain V-cycles need 21 and 26).
+  // levels finer along the circle. BiCGStab with one V(0, 4) cycle as preconditioner, on
+  // rediscretised or Galerkin coarse levels: 1e-8 within 12 iterations for contrasts 1e3 and
+  // 1e6 (measured 8 and 10, and 8 and 9; plain V-cycles need 21 and 26).
   for (const double contrast : {1e3, 1e6}) {
     qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, 9});
     for (;;) {
@@ -400,14 +401,54 @@ TEST(Poisson, HighContrastInclusionConvergesWithBiCGStab) {
     for (auto side : {Side::left, Side::right, Side::bottom, Side::top})
       t.set_bc(a, side, qf::dirichlet(0.0));
     qf::Poisson poisson(t, a, b, alpha);
-    qf::MGParams params;
-    params.max_cycles = 30;
-    const auto st = poisson.solve_bicgstab(params);
-    std::printf("contrast %.0e: %d iterations (%d V-cycles), residual %.2e -> %.2e\n", contrast,
-                st.iterations, st.cycles, st.residual_before, st.residual_after);
+    for (const bool galerkin : {false, true}) {
+      std::fill(t.data(a).begin(), t.data(a).end(), 0.0);
+      qf::MGParams params;
+      params.max_cycles = 30;
+      params.galerkin = galerkin;
+      const auto st = poisson.solve_bicgstab(params);
+      std::printf("contrast %.0e, %s coarse levels: %d iterations (%d V-cycles), residual %.2e -> %.2e\n",
+                  contrast, galerkin ? "Galerkin" : "rediscretised", st.iterations, st.cycles,
+                  st.residual_before, st.residual_after);
+      EXPECT_TRUE(st.converged);
+      EXPECT_LE(st.iterations, 12);
+      EXPECT_LE(st.residual_after, 1e-8 * st.residual_before);
+    }
+  }
+}
+
+TEST(Poisson, ConjugateGradientInTheSymmetricCase) {
+  // a uniform tree and Dirichlet sides: the operator is symmetric and definite, and CG
+  // preconditioned by the symmetric Galerkin V(2, 2) cycle gives the multigrid's solution in
+  // 6 iterations at 64^2 to 512^2 (the discretisation error, (3 pi)^2 h^2 / 12, unchanged)
+  for (int level = 6; level <= 9; ++level) {
+    auto owned = std::make_unique<qf::Tree>(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, qf::TreeOptions{8, level});
+    qf::Tree& t = *owned;
+    for (;;) {
+      const auto st = t.adapt_cells(
+          [&](std::int32_t b, int, int) { return t.level(b) < level ? Decision::refine : Decision::keep; });
+      if (st.refined == 0) break;
+    }
+    auto a = t.add_scalar("a");
+    auto b = t.add_scalar("b");
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) t.at(b, blk, i, j) = cos_rhs(t.x(blk, i), t.y(blk, j));
+    for (auto side : {Side::left, Side::right, Side::bottom, Side::top})
+      t.set_bc(a, side, qf::dirichlet(cos_exact));
+    qf::Poisson poisson(t, a, b);
+    const auto st = poisson.solve_cg();
+    double error = 0.0;
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i)
+          error = std::max(error, std::abs(t.at(a, blk, i, j) - cos_exact(t.x(blk, i), t.y(blk, j))));
+    const double h = 1.0 / (1 << level);
+    std::printf("level %d: %d CG iterations, error / predicted %.4f\n", level, st.iterations,
+                error / (9 * pi * pi * h * h / 12));
     EXPECT_TRUE(st.converged);
-    EXPECT_LE(st.iterations, 12);
-    EXPECT_LE(st.residual_after, 1e-8 * st.residual_before);
+    EXPECT_LE(st.iterations, 8);
+    EXPECT_NEAR(error / (9 * pi * pi * h * h / 12), 1.0, 0.05);
   }
 }
 

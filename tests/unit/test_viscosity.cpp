@@ -247,10 +247,31 @@ TEST(Viscosity, GalerkinAndRediscretisedCyclesReachTheSameSolution) {
   EXPECT_LT(sb.iterations, sa.iterations);
 }
 
+TEST(Viscosity, GalerkinSolveHasTheSameBitsOnOneAndTwoThreads) {
+  const int threads = omp_get_max_threads();
+  qf::MGParams params;
+  params.galerkin = true;
+  params.tolerance = 1e-6;
+  omp_set_num_threads(1);
+  auto one = jump_problem(1e4, 1.0, layer);
+  const auto s1 = one.viscosity->solve_bicgstab(params);
+  omp_set_num_threads(2);
+  auto two = jump_problem(1e4, 1.0, layer);
+  const auto s2 = two.viscosity->solve_bicgstab(params);
+  omp_set_num_threads(threads);
+  ASSERT_EQ(s1.iterations, s2.iterations);
+  for (const auto comp : {&qf::Vector::x, &qf::Vector::y}) {
+    const auto& p = one.tree->data(one.u.*comp);
+    const auto& q = two.tree->data(two.u.*comp);
+    ASSERT_EQ(p.size(), q.size());
+    EXPECT_EQ(std::memcmp(p.data(), q.data(), p.size() * sizeof(double)), 0);
+  }
+}
+
 TEST(Viscosity, ConjugateGradientOnAUniformTree) {
   // the symmetric case: a uniform tree (no resolution jumps), the operator symmetric and
-  // definite; CG preconditioned by the symmetric Galerkin V(2, 2) cycle reaches 1e-6 in 6
-  // iterations at eta = 1, and the stiff disk of 1e6 in 20 (measured at 128^2 and 256^2)
+  // definite; CG preconditioned by the symmetric Galerkin V(2, 2) cycle reaches 1e-6 in 4
+  // iterations at eta = 1, and with the stiff disk of 1e6 in 18 (256^2)
   qf::MGParams params;
   params.tolerance = 1e-6;
   params.max_cycles = 40;
@@ -260,6 +281,6 @@ TEST(Viscosity, ConjugateGradientOnAUniformTree) {
     std::printf("contrast %.0e: %d CG iterations, residual %.2e -> %.2e\n", contrast, st.iterations,
                 st.residual_before, st.residual_after);
     EXPECT_TRUE(st.converged);
-    EXPECT_LE(st.iterations, contrast == 1.0 ? 8 : 24);
+    EXPECT_LE(st.iterations, contrast == 1.0 ? 6 : 20);
   }
 }
