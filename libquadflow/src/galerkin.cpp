@@ -67,8 +67,8 @@ struct GalerkinMG::Coarse {
 
 GalerkinMG::GalerkinMG(Tree& tree, Fields e, Fields f, Fields work)
     : t_(tree), C_(static_cast<int>(e.size())), e_(std::move(e)), f_(std::move(f)), w_(std::move(work)) {
-  if (C_ < 1 || f_.size() != e_.size() || w_.size() != e_.size())
-    throw std::invalid_argument("GalerkinMG: e, f and work need one field per component");
+  if (C_ < 1 || C_ > 2 || f_.size() != e_.size() || w_.size() != e_.size())
+    throw std::invalid_argument("GalerkinMG: e, f and work need one field per component (1 or 2 components)");
   for (int n = 0; n < C_; ++n) {
     const Scalar s = t_.add_scalar(t_.unused_name(t_.name(e_[static_cast<std::size_t>(n)]) + ".fold"));
     t_.copy_bc(s, e_[static_cast<std::size_t>(n)], true);
@@ -128,6 +128,11 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
   radius_.assign(static_cast<std::size_t>(t_.blocks()), 1);
   for (std::int32_t b = 0; b < t_.blocks(); ++b)
     if (!topo.is_leaf(b)) radius_[static_cast<std::size_t>(b)] = 2;
+  cut_leaves_.assign(static_cast<std::size_t>(depth) + 1, {});
+  cut_refined_.assign(static_cast<std::size_t>(depth) + 1, {});
+  for (int k = 0; k <= depth; ++k)
+    for (const auto b : t_.cut_plan(k).leaves)
+      (topo.is_leaf(b) ? cut_leaves_ : cut_refined_)[static_cast<std::size_t>(k)].push_back(b);
   offset_.assign(static_cast<std::size_t>(t_.blocks()), 0);
   std::int64_t size = 0;
   for (std::int32_t b = 0; b < t_.blocks(); ++b) {
@@ -247,15 +252,52 @@ void GalerkinMG::relax(int k, bool reverse) {
   relax_blocks(nullptr, topo.level_begin(k), topo.level_begin(k + 1) - topo.level_begin(k), reverse);
 }
 
-void GalerkinMG::relax_cut(int k, bool reverse) {
+void GalerkinMG::relax_cut(int k, bool reverse, bool refined_only) {
   const auto& plan = t_.cut_plan(k);
   for (const auto f : e_) t_.fill_ghosts(f, plan, Halo{2, true});
-  relax_blocks(plan.leaves.data(), 0, static_cast<std::int64_t>(plan.leaves.size()), reverse);
+  const auto& blocks = refined_only ? cut_refined_[static_cast<std::size_t>(k)] : plan.leaves;
+  relax_blocks(blocks.data(), 0, static_cast<std::int64_t>(blocks.size()), reverse);
 }
 
-// Point-coupled Gauss-Seidel in each block (the C unknowns of a cell together), the blocks
-// (list[0 .. count), or first .. first + count without a list) in parallel with their
-// ghosts held.
+namespace {
+/// Point-coupled Gauss-Seidel over one block's cells (the C unknowns of a cell solved
+/// together), its stencils of radius R: compile-time C and R, so that the stencil loops
+/// unroll (the sweep reads (2R + 1)^2 C^2 coefficients per cell).
+template <int C, int R>
+void relax_block(const double* st, double* const* e, const double* const* f, int B, std::ptrdiff_t P,
+                 bool reverse) {
+  constexpr int D = 2 * R + 1;
+  for (int jj = 0; jj < B; ++jj)
+    for (int ii = 0; ii < B; ++ii) {
+      const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj;
+      const std::ptrdiff_t c = i + j * P;
+      const double* sc = st + std::size_t(i + j * B) * C * C * D * D;
+      double rhs[C], diag[C][C];
+      for (int m = 0; m < C; ++m) {
+        rhs[m] = f[m][c];
+        for (int n = 0; n < C; ++n) {
+          const double* s = sc + (m * C + n) * D * D;
+          const double* v = e[n] + c;
+          double sum = 0.0;
+          for (int oy = -R; oy <= R; ++oy)
+            for (int ox = -R; ox <= R; ++ox) sum += s[(oy + R) * D + ox + R] * v[ox + oy * P];
+          diag[m][n] = s[R * D + R];
+          rhs[m] -= sum - diag[m][n] * v[0];
+        }
+      }
+      if constexpr (C == 1) {
+        e[0][c] = rhs[0] / diag[0][0];
+      } else {
+        const double det = diag[0][0] * diag[1][1] - diag[0][1] * diag[1][0];
+        e[0][c] = (rhs[0] * diag[1][1] - diag[0][1] * rhs[1]) / det;
+        e[1][c] = (diag[0][0] * rhs[1] - diag[1][0] * rhs[0]) / det;
+      }
+    }
+}
+} // namespace
+
+// The blocks (list[0 .. count), or first .. first + count without a list) relaxed in
+// parallel, each with its ghosts held.
 void GalerkinMG::relax_blocks(const std::int32_t* list, std::int32_t first, std::int64_t count,
                               bool reverse) {
   const int B = t_.block_size(), C = C_;
@@ -263,35 +305,15 @@ void GalerkinMG::relax_blocks(const std::int32_t* list, std::int32_t first, std:
 #pragma omp parallel for schedule(static) if (count > 16)
   for (std::int64_t at = 0; at < count; ++at) {
     const std::int32_t b = list ? list[at] : first + static_cast<std::int32_t>(at);
-    const int R = radius(b), D = 2 * R + 1;
-    const double* st = stencil(b);
     double* e[2] = {t_.cells(e_[0], b), C > 1 ? t_.cells(e_[1], b) : nullptr};
     const double* f[2] = {t_.cells(f_[0], b), C > 1 ? t_.cells(f_[1], b) : nullptr};
-    for (int jj = 0; jj < B; ++jj)
-      for (int ii = 0; ii < B; ++ii) {
-        const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj,
-                  c = i + j * static_cast<int>(P);
-        const double* sc = st + std::size_t(i + j * B) * C * C * D * D;
-        double rhs[2], diag[2][2];
-        for (int m = 0; m < C; ++m) {
-          rhs[m] = f[m][c];
-          for (int n = 0; n < C; ++n) {
-            const double* s = sc + (std::size_t(m) * C + n) * D * D;
-            double sum = 0.0;
-            for (int oy = -R; oy <= R; ++oy)
-              for (int ox = -R; ox <= R; ++ox) sum += s[(oy + R) * D + ox + R] * e[n][c + ox + oy * P];
-            diag[m][n] = s[R * D + R];
-            rhs[m] -= sum - diag[m][n] * e[n][c];
-          }
-        }
-        if (C == 1) {
-          e[0][c] = rhs[0] / diag[0][0];
-        } else {
-          const double det = diag[0][0] * diag[1][1] - diag[0][1] * diag[1][0];
-          e[0][c] = (rhs[0] * diag[1][1] - diag[0][1] * rhs[1]) / det;
-          e[1][c] = (diag[0][0] * rhs[1] - diag[1][0] * rhs[0]) / det;
-        }
-      }
+    const double* st = stencil(b);
+    if (C == 1)
+      radius(b) == 1 ? relax_block<1, 1>(st, e, f, B, P, reverse)
+                     : relax_block<1, 2>(st, e, f, B, P, reverse);
+    else
+      radius(b) == 1 ? relax_block<2, 1>(st, e, f, B, P, reverse)
+                     : relax_block<2, 2>(st, e, f, B, P, reverse);
   }
 }
 

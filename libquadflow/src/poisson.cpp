@@ -310,13 +310,14 @@ template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, bo
 }
 
 void Poisson::relax(int k, bool reverse) {
-  if (galerkin_mode_) {
-    galerkin_->relax_cut(k, reverse);
-    return;
-  }
   const auto& plan = t_.cut_plan(k);
-  t_.fill_ghosts(e_, plan, five_point);
-  const auto& blocks = plan.leaves;
+  // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
+  // on the 5-point formula here
+  if (galerkin_mode_)
+    galerkin_->relax_cut(k, reverse, true);
+  else
+    t_.fill_ghosts(e_, plan, five_point);
+  const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
   const auto n = static_cast<std::int64_t>(blocks.size());
 #pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {

@@ -31,32 +31,50 @@ inline double vertex_eta(const double* e, int c, std::ptrdiff_t P) {
 /// 2 eta on the face between cells of viscosities a and b: twice their harmonic mean
 inline double face_eta2(double a, double b) { return a + b > 0.0 ? 4.0 * a * b / (a + b) : 0.0; }
 
-/// The x-equation at cell c, times h^2, as off - diag u_c:
-///   normal stress 2 eta du/dx on the x-faces (eta the mean of the two cells), shear stress
-///   tau = eta_v S / 2h at the vertices, averaged to the y-faces' ends. The shear is the
-///   gradient of sum over vertices of eta_v S^2, so the operator is symmetric and, with the
-///   normal stresses, negative definite: Gauss-Seidel converges whatever the contrast.
-inline void x_equation(const double* u, const double* v, const double* e, int c, std::ptrdiff_t P,
-                       double& off, double& diag) {
-  const double ew = face_eta2(e[c], e[c - 1]), ee = face_eta2(e[c], e[c + 1]); // 2 eta on the faces
+/// The viscosity coefficients of one block: 2 eta on its x-faces (face i of row j, the west
+/// side of cell (i, j), at i + j (B + 1)) and y-faces (i + j B), eta at the cells' lower-left
+/// vertices (vertex of cell c at c, the cells' layout, one beyond the block each way).
+struct Coefficients {
+  const double* fx;
+  const double* fy;
+  const double* vertex;
+  int B;
+};
+
+Coefficients coefficients(const Tree& t, FaceVector faces, Scalar vertices, std::int32_t b) {
+  return {t.face_x(faces, b), t.face_y(faces, b), t.cells(vertices, b), t.block_size()};
+}
+
+/// The x-equation at cell (i, j) (c = i + j P), times h^2, as off - diag u_c:
+///   normal stress 2 eta du/dx on the x-faces, shear stress tau = eta_v S / 2h at the
+///   vertices, averaged to the y-faces' ends. The shear is the gradient of sum over
+///   vertices of eta_v S^2, so the operator is symmetric and, with the normal stresses,
+///   negative definite: Gauss-Seidel converges whatever the contrast.
+inline void x_equation(const double* u, const double* v, const Coefficients& k, int i, int j,
+                       std::ptrdiff_t P, double& off, double& diag) {
+  const int c = i + j * static_cast<int>(P), f = i + j * (k.B + 1);
+  const double ew = k.fx[f], ee = k.fx[f + 1];
   // the four vertices of c: lower-left (c), lower-right (c + 1), upper-left (c + P), upper-right
-  const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
-  const double tl = vertex_eta(e, c + P, P), tr = vertex_eta(e, c + 1 + P, P);
-  const double shear = 0.25 * (tl * strain(u, v, c + P, P) + tr * strain(u, v, c + 1 + P, P) -
-                               el * strain(u, v, c, P) - er * strain(u, v, c + 1, P));
+  const double* V = k.vertex;
+  const double el = V[c], er = V[c + 1], tl = V[c + P], tr = V[c + 1 + P];
+  const double shear = 0.25 * (tl * strain(u, v, c + static_cast<int>(P), P) +
+                               tr * strain(u, v, c + 1 + static_cast<int>(P), P) - el * strain(u, v, c, P) -
+                               er * strain(u, v, c + 1, P));
   const double shear_diag = 0.25 * (el + er + tl + tr); // u_c's weight in -shear
   off = ee * u[c + 1] + ew * u[c - 1] + shear + shear_diag * u[c];
   diag = ee + ew + shear_diag;
 }
 
-/// The y-equation at cell c, times h^2, as off - diag v_c.
-inline void y_equation(const double* u, const double* v, const double* e, int c, std::ptrdiff_t P,
-                       double& off, double& diag) {
-  const double es = face_eta2(e[c], e[c - P]), en = face_eta2(e[c], e[c + P]);
-  const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
-  const double tl = vertex_eta(e, c + P, P), tr = vertex_eta(e, c + 1 + P, P);
-  const double shear = 0.25 * (er * strain(u, v, c + 1, P) + tr * strain(u, v, c + 1 + P, P) -
-                               el * strain(u, v, c, P) - tl * strain(u, v, c + P, P));
+/// The y-equation at cell (i, j), times h^2, as off - diag v_c.
+inline void y_equation(const double* u, const double* v, const Coefficients& k, int i, int j,
+                       std::ptrdiff_t P, double& off, double& diag) {
+  const int c = i + j * static_cast<int>(P), f = i + j * k.B;
+  const double es = k.fy[f], en = k.fy[f + k.B];
+  const double* V = k.vertex;
+  const double el = V[c], er = V[c + 1], tl = V[c + P], tr = V[c + 1 + P];
+  const double shear =
+      0.25 * (er * strain(u, v, c + 1, P) + tr * strain(u, v, c + 1 + static_cast<int>(P), P) -
+              el * strain(u, v, c, P) - tl * strain(u, v, c + static_cast<int>(P), P));
   const double shear_diag = 0.25 * (el + er + tl + tr);
   off = en * v[c + P] + es * v[c - P] + shear + shear_diag * v[c];
   diag = en + es + shear_diag;
@@ -97,7 +115,39 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
   t_.copy_bc(probe_.y, u_.y, true);
   t_.restrict_all(eta_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
+  face_eta_ = t_.add_face_vector(t_.unused_name(base + ".veta_faces"));
+  vertex_eta_ = t_.add_scalar(t_.unused_name(base + ".veta_vertices"));
+  compute_coefficients();
   setup_coarse();
+}
+
+// 2 eta on every face and eta at every vertex, of every block, once: the relaxation reads
+// them instead of forming harmonic means (divisions) in every sweep. Each block's ring of
+// eta is the tree's, level by level (same-level neighbours, restrictions of refined ones,
+// the injected parent where the neighbour is coarser), the same for every grid the block
+// belongs to.
+void Viscosity::compute_coefficients() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const auto& topo = t_.topology();
+  for (int k = 0; k <= topo.depth(); ++k) {
+    t_.fill_ghosts_level(eta_, k, stencil_halo);
+    for_each_level(t_, k, [&](std::int32_t b) {
+      const double* e = t_.cells(eta_, b);
+      double* fx = t_.face_x(face_eta_, b);
+      double* fy = t_.face_y(face_eta_, b);
+      double* V = t_.cells(vertex_eta_, b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i <= B; ++i) fx[i + j * (B + 1)] = face_eta2(e[i - 1 + j * P], e[i + j * P]);
+      for (int j = 0; j <= B; ++j)
+        for (int i = 0; i < B; ++i) fy[i + j * B] = face_eta2(e[i + (j - 1) * P], e[i + j * P]);
+      for (int j = 0; j <= B; ++j)
+        for (int i = 0; i <= B; ++i) {
+          const int c = i + j * static_cast<int>(P);
+          V[c] = vertex_eta(e, c, P);
+        }
+    });
+  }
 }
 
 Viscosity::~Viscosity() = default;
@@ -116,13 +166,14 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
   const auto P = t_.stride();
   t_.fill_ghosts(vel.x, stencil_halo);
   t_.fill_ghosts(vel.y, stencil_halo);
-  t_.fill_ghosts(eta_, stencil_halo);
   // the stresses on the faces each leaf owns
   for_each_leaf(t_, [&](std::int32_t b) {
     const auto o = t_.owned_faces(b);
     const double* u = t_.cells(vel.x, b);
     const double* v = t_.cells(vel.y, b);
-    const double* e = t_.cells(eta_, b);
+    const double* ex = t_.face_x(face_eta_, b);
+    const double* ey = t_.face_y(face_eta_, b);
+    const double* V = t_.cells(vertex_eta_, b);
     double* fux = t_.face_x(flux_u_, b);
     double* fuy = t_.face_y(flux_u_, b);
     double* fvx = t_.face_x(flux_v_, b);
@@ -133,20 +184,14 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
     for (int j = 0; j < B; ++j)
       for (int i = o.xbegin; i < o.xend; ++i) {
         const int c = i + j * P, f = i + j * (B + 1);
-        fux[f] = face_eta2(e[c], e[c - 1]) * (u[c] - u[c - 1]) * inv_h;
-        fvx[f] =
-            0.25 *
-            (vertex_eta(e, c, P) * strain(u, v, c, P) + vertex_eta(e, c + P, P) * strain(u, v, c + P, P)) *
-            inv_h;
+        fux[f] = ex[f] * (u[c] - u[c - 1]) * inv_h;
+        fvx[f] = 0.25 * (V[c] * strain(u, v, c, P) + V[c + P] * strain(u, v, c + P, P)) * inv_h;
       }
     for (int j = o.ybegin; j < o.yend; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P, f = i + j * B;
-        fuy[f] =
-            0.25 *
-            (vertex_eta(e, c, P) * strain(u, v, c, P) + vertex_eta(e, c + 1, P) * strain(u, v, c + 1, P)) *
-            inv_h;
-        fvy[f] = face_eta2(e[c], e[c - P]) * (v[c] - v[c - P]) * inv_h;
+        fuy[f] = 0.25 * (V[c] * strain(u, v, c, P) + V[c + 1] * strain(u, v, c + 1, P)) * inv_h;
+        fvy[f] = ey[f] * (v[c] - v[c - P]) * inv_h;
       }
   });
   t_.sync_faces(flux_u_);
@@ -161,25 +206,23 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
 void Viscosity::restrict_residual() {
   t_.restrict_all(r_.x);
   t_.restrict_all(r_.y);
-  eta_level_ = -1; // the residual's fill used the leaves' rings
 }
 
 void Viscosity::relax(int k, bool reverse) {
-  if (galerkin_mode_) {
-    galerkin_->relax_cut(k, reverse);
-    return;
-  }
   const int B = t_.block_size();
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
   const auto& plan = t_.cut_plan(k);
-  t_.fill_ghosts(e_.x, plan, stencil_halo);
-  t_.fill_ghosts(e_.y, plan, stencil_halo);
-  if (eta_level_ != k) { // eta's rings for this level's grid, once per level and cycle
-    t_.fill_ghosts(eta_, plan, stencil_halo);
-    eta_level_ = k;
+  // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
+  // on the equations here (their stencils are the same operator, read from 3 coefficients
+  // per cell instead of 36)
+  if (galerkin_mode_) {
+    galerkin_->relax_cut(k, reverse, true);
+  } else {
+    t_.fill_ghosts(e_.x, plan, stencil_halo);
+    t_.fill_ghosts(e_.y, plan, stencil_halo);
   }
-  const auto& blocks = plan.leaves;
+  const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
   const auto n = static_cast<std::int64_t>(blocks.size());
 #pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {
@@ -189,16 +232,16 @@ void Viscosity::relax(int k, bool reverse) {
     const double* ru = t_.cells(r_.x, b);
     const double* rv = t_.cells(r_.y, b);
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    const double* e = t_.cells(eta_, b);
+    const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    auto update_u = [&](int c, double shift) {
+    auto update_u = [&](int i, int j, int c, double shift) {
       double off, diag;
-      x_equation(u, v, e, c, P, off, diag);
+      x_equation(u, v, coef, i, j, P, off, diag);
       u[c] = (off - h2 * ru[c]) / (diag - shift);
     };
-    auto update_v = [&](int c, double shift) {
+    auto update_v = [&](int i, int j, int c, double shift) {
       double off, diag;
-      y_equation(u, v, e, c, P, off, diag);
+      y_equation(u, v, coef, i, j, P, off, diag);
       v[c] = (off - h2 * rv[c]) / (diag - shift);
     };
     // forward: cell by cell, u then v; reverse (the adjoint sweep): the cells backwards, v
@@ -208,11 +251,11 @@ void Viscosity::relax(int k, bool reverse) {
         const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
         const double shift = helmholtz ? lam[c] * h2 : 0.0;
         if (reverse) {
-          update_v(c, shift);
-          update_u(c, shift);
+          update_v(i, j, c, shift);
+          update_u(i, j, c, shift);
         } else {
-          update_u(c, shift);
-          update_v(c, shift);
+          update_u(i, j, c, shift);
+          update_v(i, j, c, shift);
         }
       }
   }
@@ -225,23 +268,21 @@ void Viscosity::apply_level(int k, Vector in, Vector out) {
   const auto& plan = t_.cut_plan(k);
   t_.fill_ghosts(in.x, plan, stencil_halo);
   t_.fill_ghosts(in.y, plan, stencil_halo);
-  t_.fill_ghosts(eta_, plan, stencil_halo);
-  eta_level_ = k;
   for (const auto b : plan.leaves) {
     const double* u = t_.cells(in.x, b);
     const double* v = t_.cells(in.y, b);
     double* ou = t_.cells(out.x, b);
     double* ov = t_.cells(out.y, b);
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
-    const double* e = t_.cells(eta_, b);
+    const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P;
         double off, diag;
-        x_equation(u, v, e, c, P, off, diag);
+        x_equation(u, v, coef, i, j, P, off, diag);
         ou[c] = (off - diag * u[c]) * inv_h2 + (helmholtz ? lam[c] * u[c] : 0.0);
-        y_equation(u, v, e, c, P, off, diag);
+        y_equation(u, v, coef, i, j, P, off, diag);
         ov[c] = (off - diag * v[c]) * inv_h2 + (helmholtz ? lam[c] * v[c] : 0.0);
       }
   }
@@ -293,7 +334,8 @@ void Viscosity::apply(const Fields& in, const Fields& out) {
 void Viscosity::leaf_stencils(std::int32_t b, double* out) const {
   const int B = t_.block_size();
   const auto P = t_.stride();
-  const double* e = t_.cells(eta_, b);
+  const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
+  const double* V = coef.vertex;
   const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
   const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
   for (int j = 0; j < B; ++j)
@@ -314,11 +356,9 @@ void Viscosity::leaf_stencils(std::int32_t b, double* out) const {
         add(m, 1, vx - 1, vy, -w);
         add(m, 1, vx - 1, vy - 1, -w);
       };
-      const double el = vertex_eta(e, c, P), er = vertex_eta(e, c + 1, P);
-      const double tl = vertex_eta(e, c + static_cast<int>(P), P),
-                   tr = vertex_eta(e, c + 1 + static_cast<int>(P), P);
-      const double ee = face_eta2(e[c], e[c + 1]), ew = face_eta2(e[c], e[c - 1]);
-      const double en = face_eta2(e[c], e[c + P]), es = face_eta2(e[c], e[c - P]);
+      const double el = V[c], er = V[c + 1], tl = V[c + P], tr = V[c + 1 + P];
+      const double ew = coef.fx[i + j * (B + 1)], ee = coef.fx[i + 1 + j * (B + 1)];
+      const double es = coef.fy[i + j * B], en = coef.fy[i + (j + 1) * B];
       add(0, 0, 1, 0, ee);
       add(0, 0, -1, 0, ew);
       add(0, 0, 0, 0, -(ee + ew));
@@ -344,8 +384,6 @@ GalerkinMG& Viscosity::galerkin() {
   if (!galerkin_) {
     galerkin_ =
         std::make_unique<GalerkinMG>(t_, Fields{e_.x, e_.y}, Fields{r_.x, r_.y}, Fields{probe_.x, probe_.y});
-    t_.fill_ghosts(eta_, stencil_halo);
-    eta_level_ = -1;
     galerkin_->build([this](std::int32_t b, double* out) { leaf_stencils(b, out); });
   }
   return *galerkin_;

@@ -65,9 +65,15 @@ public:
 
   /// The sawtooth's verbs on the same stencils (solvers/multigrid.hpp): one relaxation of
   /// the tree cut at level k (its level-k blocks and the coarser leaves, relaxed together
-  /// with the cut's ghosts), and the exact solve of level 0 (f into e).
-  void relax_cut(int k, bool reverse);
+  /// with the cut's ghosts; only its refined blocks with `refined_only`, the caller relaxing
+  /// the leaves on its own formula with the ghosts filled here), and the exact solve of
+  /// level 0 (f into e).
+  void relax_cut(int k, bool reverse, bool refined_only = false);
   void solve_level0();
+  /// the leaf blocks of the cut at level k
+  const std::vector<std::int32_t>& leaves_of_cut(int k) const {
+    return cut_leaves_[static_cast<std::size_t>(k)];
+  }
 
   /// out = A_k in on the blocks of level k (with in's ghosts filled for the level), the
   /// level's stencils: for tests that compare them with the problem's own operator.
@@ -91,8 +97,10 @@ private:
   Fields e_, f_, w_;
   std::vector<Scalar> fold_;         // per component: the ghosts' factors beyond the sides
   std::vector<std::int64_t> offset_; // per block: where its stencils start in coef_
-  std::vector<int> radius_;          // per block: its stencils' reach, 1 or 2
-  std::vector<double> coef_;         // all stencils
+  std::vector<int> radius_;
+  std::vector<std::vector<std::int32_t>> cut_leaves_,
+      cut_refined_; // per cut: its leaf / refined blocks          // per block: its stencils' reach, 1 or 2
+  std::vector<double> coef_; // all stencils
   std::unique_ptr<Coarse> coarse_;
 };
 

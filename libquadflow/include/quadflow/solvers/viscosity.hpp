@@ -71,6 +71,7 @@ public:
 
 private:
   void setup_coarse();
+  void compute_coefficients();
   /// the Galerkin hierarchy CG is preconditioned with, built on first use
   GalerkinMG& galerkin();
   /// relax and coarse_solve on the Galerkin stencils (params.galerkin) or the rediscretised
@@ -85,7 +86,8 @@ private:
   Vector u_, b_, r_, e_, probe_, image_;
   FaceVector flux_u_, flux_v_;
   Scalar eta_, lambda_;
-  int eta_level_ = -1; // the level grid eta's rings are filled for
+  FaceVector face_eta_; // 2 eta on the faces of every block
+  Scalar vertex_eta_;   // eta at the cells' lower-left vertices, every block
   std::unique_ptr<CoarseSolver> coarse_;
   std::unique_ptr<GalerkinMG> galerkin_;
   bool galerkin_mode_ = false;
