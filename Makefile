@@ -33,6 +33,7 @@ bench: build
 	@$(BUILD)/benchmarks/bench_tree --json out/bench/bench_tree.json
 	@$(BUILD)/benchmarks/bench_kernels --json out/bench/bench_kernels.json
 	@$(BUILD)/benchmarks/bench_poisson --json out/bench/bench_poisson.json
+	@$(BUILD)/benchmarks/bench_viscosity --json out/bench/bench_viscosity.json
 
 # ctest through the asan test preset: it carries the sanitizers' runtime options
 # (ASAN_OPTIONS, UBSAN_OPTIONS) and the exclusion of label validate, in one place.

@@ -10,3 +10,7 @@ target_link_libraries(bench_kernels PRIVATE quadflow::quadflow benchmark::benchm
 add_executable(bench_poisson bench_poisson.cpp)
 target_link_libraries(bench_poisson PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
                                             $<BUILD_INTERFACE:quadflow_build_options>)
+
+add_executable(bench_viscosity bench_viscosity.cpp)
+target_link_libraries(bench_viscosity PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
+                                              $<BUILD_INTERFACE:quadflow_build_options>)
