@@ -42,12 +42,21 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
   const std::string base = t_.name(a);
   r_ = t_.add_scalar(t_.unused_name(base + ".residual"));
   e_ = t_.add_scalar(t_.unused_name(base + ".correction"));
+  probe_ = t_.add_scalar(t_.unused_name(base + ".probe"));
+  image_ = t_.add_scalar(t_.unused_name(base + ".image"));
   flux_ = t_.add_face_vector(t_.unused_name(base + ".flux"));
   t_.copy_bc(e_, a_, true);
+  t_.copy_bc(probe_, a_, true);
   if (alpha_.id < 0) {
     alpha_ = t_.add_face_vector(t_.unused_name(base + ".alpha"));
     std::fill(t_.data(alpha_).begin(), t_.data(alpha_).end(), 1.0);
+    own_alpha_ = true;
   }
+  refresh();
+}
+
+void Poisson::refresh() {
+  if (own_alpha_) std::fill(t_.data(alpha_).begin(), t_.data(alpha_).end(), 1.0);
   t_.sync_faces(alpha_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
 
@@ -70,6 +79,8 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
     singular_ = false;
 
   setup_coarse();
+  galerkin_built_ = false;
+  galerkin_mode_ = false;
 }
 
 Poisson::~Poisson() = default;
@@ -217,13 +228,10 @@ GalerkinMG& Poisson::galerkin() {
     throw std::invalid_argument(
         "Poisson: the Galerkin preconditioner needs a Dirichlet piece or a lambda (the "
         "problem is singular)");
-  if (!galerkin_) {
-    if (galerkin_work_.id < 0) {
-      galerkin_work_ = t_.add_scalar(t_.unused_name(t_.name(a_) + ".gwork"));
-      t_.copy_bc(galerkin_work_, a_, true);
-    }
-    galerkin_ = std::make_unique<GalerkinMG>(t_, Fields{e_}, Fields{r_}, Fields{galerkin_work_});
+  if (!galerkin_) galerkin_ = std::make_unique<GalerkinMG>(t_, Fields{e_}, Fields{r_}, Fields{probe_});
+  if (!galerkin_built_) {
     galerkin_->build([this](std::int32_t b, double* out) { leaf_stencils(b, out); });
+    galerkin_built_ = true;
   }
   return *galerkin_;
 }
@@ -367,12 +375,9 @@ void Poisson::apply_correction() {
 // ---- the exact solve on level 0 (solvers/coarse.hpp) ------------------------------------
 
 void Poisson::setup_coarse() {
-  const Scalar probe = t_.add_scalar(t_.unused_name(t_.name(a_) + ".probe"));
-  const Scalar image = t_.add_scalar(t_.unused_name(t_.name(a_) + ".image"));
-  t_.copy_bc(probe, a_, true);
   coarse_ = std::make_unique<CoarseSolver>(
-      t_, std::vector<Scalar>{probe}, std::vector<Scalar>{image},
-      [this, probe, image] { apply_level(0, probe, image); }, singular_);
+      t_, std::vector<Scalar>{probe_}, std::vector<Scalar>{image_},
+      [this] { apply_level(0, probe_, image_); }, singular_);
 }
 
 void Poisson::coarse_solve() {

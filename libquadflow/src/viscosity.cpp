@@ -83,7 +83,7 @@ inline void y_equation(const double* u, const double* v, const Coefficients& k, 
 } // namespace
 
 Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
-    : t_(tree), u_(u), b_(b), lambda_(lambda) {
+    : t_(tree), u_(u), b_(b), eta_given_(eta), lambda_(lambda) {
   if (u.x.id < 0 || u.y.id < 0 || b.x.id < 0 || b.y.id < 0 || eta.id < 0)
     throw std::invalid_argument("Viscosity: the velocity, the right-hand side and eta are required");
   const std::string base = t_.name(u.x);
@@ -93,32 +93,36 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda)
   // resolution)
   eta_ = t_.add_scalar(t_.unused_name(base + ".veta"), intergrid_injection());
   t_.copy_bc(eta_, eta, false);
-  {
-    const int B = t_.block_size();
-    const auto P = t_.stride();
-    for_each_leaf(t_, [&](std::int32_t blk) {
-      const double* from = t_.cells(eta, blk);
-      double* to = t_.cells(eta_, blk);
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) to[i + j * P] = from[i + j * P];
-    });
-  }
   r_ = t_.add_vector(t_.unused_name(base + ".vresidual"));
   e_ = t_.add_vector(t_.unused_name(base + ".vcorrection"));
   probe_ = t_.add_vector(t_.unused_name(base + ".vprobe"));
   image_ = t_.add_vector(t_.unused_name(base + ".vimage"));
   flux_u_ = t_.add_face_vector(t_.unused_name(base + ".vflux_u"));
   flux_v_ = t_.add_face_vector(t_.unused_name(base + ".vflux_v"));
+  face_eta_ = t_.add_face_vector(t_.unused_name(base + ".veta_faces"));
+  vertex_eta_ = t_.add_scalar(t_.unused_name(base + ".veta_vertices"));
   t_.copy_bc(e_.x, u_.x, true);
   t_.copy_bc(e_.y, u_.y, true);
   t_.copy_bc(probe_.x, u_.x, true);
   t_.copy_bc(probe_.y, u_.y, true);
+  refresh();
+}
+
+void Viscosity::refresh() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  for_each_leaf(t_, [&](std::int32_t blk) {
+    const double* from = t_.cells(eta_given_, blk);
+    double* to = t_.cells(eta_, blk);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) to[i + j * P] = from[i + j * P];
+  });
   t_.restrict_all(eta_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
-  face_eta_ = t_.add_face_vector(t_.unused_name(base + ".veta_faces"));
-  vertex_eta_ = t_.add_scalar(t_.unused_name(base + ".veta_vertices"));
   compute_coefficients();
   setup_coarse();
+  galerkin_built_ = false;
+  galerkin_mode_ = false;
 }
 
 // 2 eta on every face and eta at every vertex, of every block, once: the relaxation reads
@@ -381,10 +385,12 @@ void Viscosity::leaf_stencils(std::int32_t b, double* out) const {
 }
 
 GalerkinMG& Viscosity::galerkin() {
-  if (!galerkin_) {
+  if (!galerkin_)
     galerkin_ =
         std::make_unique<GalerkinMG>(t_, Fields{e_.x, e_.y}, Fields{r_.x, r_.y}, Fields{probe_.x, probe_.y});
+  if (!galerkin_built_) {
     galerkin_->build([this](std::int32_t b, double* out) { leaf_stencils(b, out); });
+    galerkin_built_ = true;
   }
   return *galerkin_;
 }

@@ -452,6 +452,59 @@ TEST(Poisson, ConjugateGradientInTheSymmetricCase) {
   }
 }
 
+TEST(Poisson, OneSolverFollowsAdaptations) {
+  // a solver made once, the tree refined around a circle in two steps with refresh() after
+  // each: the same bits as a solver made for the final tree, and no field added by refresh
+  auto solve_on = [](bool reuse) {
+    auto owned = std::make_unique<qf::Tree>(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, qf::TreeOptions{8, 8});
+    qf::Tree& t = *owned;
+    for (;;) {
+      const auto st = t.adapt_cells(
+          [&](std::int32_t b, int, int) { return t.level(b) < 6 ? Decision::refine : Decision::keep; });
+      if (st.refined == 0) break;
+    }
+    auto a = t.add_scalar("a");
+    auto b = t.add_scalar("b");
+    for (auto side : {Side::left, Side::right, Side::bottom, Side::top})
+      t.set_bc(a, side, qf::dirichlet(cos_exact));
+    auto set_rhs = [&] {
+      for (const auto blk : t.leaves())
+        for (int j = 0; j < 8; ++j)
+          for (int i = 0; i < 8; ++i) t.at(b, blk, i, j) = cos_rhs(t.x(blk, i), t.y(blk, j));
+    };
+    set_rhs();
+    std::unique_ptr<qf::Poisson> poisson;
+    if (reuse) {
+      poisson = std::make_unique<qf::Poisson>(t, a, b);
+      poisson->solve();
+    }
+    const int fields = t.scalar_count();
+    for (int level = 7; level <= 8; ++level) {
+      t.adapt_cells([&](std::int32_t blk, int i, int j) {
+        return std::hypot(t.x(blk, i), t.y(blk, j)) < 0.25 && t.level(blk) < level ? Decision::refine
+                                                                                   : Decision::keep;
+      });
+      set_rhs();
+      if (reuse) poisson->refresh();
+    }
+    if (!reuse) poisson = std::make_unique<qf::Poisson>(t, a, b);
+    std::fill(t.data(a).begin(), t.data(a).end(), 0.0);
+    const auto st = poisson->solve();
+    EXPECT_TRUE(st.converged);
+    if (reuse) {
+      EXPECT_EQ(t.scalar_count(), fields);
+    }
+    std::vector<double> leaves;
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) leaves.push_back(t.at(a, blk, i, j));
+    return leaves;
+  };
+  const auto once = solve_on(true), fresh = solve_on(false);
+  ASSERT_EQ(once.size(), fresh.size());
+  EXPECT_EQ(std::memcmp(once.data(), fresh.data(), once.size() * sizeof(double)), 0);
+}
+
 TEST(Poisson, HelmholtzOnAnAdaptiveTreeIsSecondOrder) {
   // div(grad a) + lambda a = b with lambda = -1/dt (an implicit diffusion step), lambda
   // varying in space, a = exp(x) sin(2 y) + x y, Dirichlet on three sides and Neumann on one

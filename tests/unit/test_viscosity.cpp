@@ -148,6 +148,7 @@ namespace {
 struct Jump {
   std::unique_ptr<qf::Tree> tree;
   qf::Vector u;
+  qf::Scalar eta;
   std::unique_ptr<qf::Viscosity> viscosity;
 };
 Jump jump_problem(double inner, double outer, const std::function<bool(double, double)>& inside,
@@ -167,6 +168,7 @@ Jump jump_problem(double inner, double outer, const std::function<bool(double, d
   p.u = t.add_vector("u");
   auto b = t.add_vector("b");
   auto e = t.add_scalar("eta");
+  p.eta = e;
   auto lam = t.add_scalar("lambda");
   for (const auto blk : t.leaves())
     for (int j = 0; j < 8; ++j)
@@ -266,6 +268,34 @@ TEST(Viscosity, GalerkinSolveHasTheSameBitsOnOneAndTwoThreads) {
     ASSERT_EQ(p.size(), q.size());
     EXPECT_EQ(std::memcmp(p.data(), q.data(), p.size() * sizeof(double)), 0);
   }
+}
+
+TEST(Viscosity, RefreshTakesNewViscositiesWithoutNewFields) {
+  // one solver, eta changed from a soft disk to a stiff one and refresh() called: the same
+  // bits as a solver made for the stiff disk, and the tree has no more fields than before
+  qf::MGParams params;
+  params.galerkin = true;
+  params.tolerance = 1e-6;
+  auto p = jump_problem(1e-3, 1.0, disk);
+  p.viscosity->solve_bicgstab(params);
+  qf::Tree& t = *p.tree;
+  const int scalars = t.scalar_count(), faces = t.face_count();
+  for (const auto blk : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) t.at(p.eta, blk, i, j) = disk(t.x(blk, i), t.y(blk, j)) ? 1e4 : 1.0;
+  std::fill(t.data(p.u.x).begin(), t.data(p.u.x).end(), 0.0);
+  std::fill(t.data(p.u.y).begin(), t.data(p.u.y).end(), 0.0);
+  p.viscosity->refresh();
+  const auto st = p.viscosity->solve_bicgstab(params);
+  EXPECT_TRUE(st.converged);
+  EXPECT_EQ(t.scalar_count(), scalars);
+  EXPECT_EQ(t.face_count(), faces);
+  auto q = jump_problem(1e4, 1.0, disk);
+  q.viscosity->solve_bicgstab(params);
+  for (const auto comp : {&qf::Vector::x, &qf::Vector::y})
+    for (const auto blk : t.leaves())
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) ASSERT_EQ(t.at(p.u.*comp, blk, i, j), q.tree->at(q.u.*comp, blk, i, j));
 }
 
 TEST(Viscosity, ConjugateGradientOnAUniformTree) {

@@ -22,10 +22,11 @@
 // integral); the coarsest level is then solved for the zero-mean correction and the
 // solution is returned with zero mean.
 //
-// A Poisson belongs to one shape of the tree: its level grids and the factorised coarsest
-// level are made at construction, so make a new one after an adaptation. Its work fields
-// (residual, correction, flux, and BiCGStab's vectors) are fields of the tree, named after
-// the unknown, and stay there.
+// A Poisson lives as long as the run: its work fields (residual, correction, flux, the
+// Krylov vectors) are fields of the tree, named after the unknown, and follow every
+// adaptation; what depends on the tree's shape or the coefficients (the factorised
+// coarsest level, the Galerkin stencils) is made at construction and again by refresh(),
+// which the caller calls after an adaptation or a change of alpha or lambda.
 //
 // The unknown's boundary conditions are a's (set on the tree); alpha may be omitted (1)
 // and lambda too (0). sync_faces is applied to alpha, so its copies on shared faces and on
@@ -52,6 +53,9 @@ public:
   /// Multigrid V-cycles until the residual's max norm meets the tolerance or the cap
   /// (MGStats::converged false: the caller decides what that means).
   MGStats solve(const MGParams& params = {});
+
+  /// After an adaptation of the tree, or new values of alpha or lambda.
+  void refresh();
 
   /// BiCGStab preconditioned by one V-cycle per application, for high coefficient
   /// contrasts: MGStats::iterations counts its iterations (two V-cycles each), cycles the
@@ -93,13 +97,13 @@ private:
   double residual_of(Scalar a, Scalar b, Scalar r);
 
   Tree& t_;
-  Scalar a_, b_, lambda_, r_, e_;
+  Scalar a_, b_, lambda_, r_, e_, probe_, image_; // probe, image: the coarse setup's work
   FaceVector alpha_, flux_;
   std::unique_ptr<CoarseSolver> coarse_;
   std::unique_ptr<GalerkinMG> galerkin_;
-  Scalar galerkin_work_;
-  bool galerkin_mode_ = false;
-  bool singular_ = false; // pure Neumann or periodic without lambda: a is fixed to zero mean
+  bool galerkin_built_ = false, galerkin_mode_ = false;
+  bool own_alpha_ = false; // alpha omitted: 1, a field of our own
+  bool singular_ = false;  // pure Neumann or periodic without lambda: a is fixed to zero mean
   std::vector<double> scratch_;
   std::vector<Scalar> krylov_; // BiCGStab's vectors, made on first use
 };

@@ -48,6 +48,10 @@ public:
   Viscosity& operator=(const Viscosity&) = delete;
 
   MGStats solve(const MGParams& params = {});
+  /// After an adaptation of the tree, or new values of eta or lambda (every time step of a
+  /// flow whose viscosity changes): the coefficients, the coarsest level, the Galerkin
+  /// stencils. The work fields stay (fields of the tree, they follow adaptations).
+  void refresh();
   /// BiCGStab preconditioned by one cycle (solvers/krylov.hpp), for jumps of eta
   MGStats solve_bicgstab(const MGParams& params = {});
   /// CG preconditioned by one symmetric V(nu, nu) cycle (solvers/krylov.hpp)
@@ -85,12 +89,12 @@ private:
   Tree& t_;
   Vector u_, b_, r_, e_, probe_, image_;
   FaceVector flux_u_, flux_v_;
-  Scalar eta_, lambda_;
-  FaceVector face_eta_; // 2 eta on the faces of every block
-  Scalar vertex_eta_;   // eta at the cells' lower-left vertices, every block
+  Scalar eta_given_, eta_, lambda_; // eta as given, and our copy (injected across jumps)
+  FaceVector face_eta_;             // 2 eta on the faces of every block
+  Scalar vertex_eta_;               // eta at the cells' lower-left vertices, every block
   std::unique_ptr<CoarseSolver> coarse_;
   std::unique_ptr<GalerkinMG> galerkin_;
-  bool galerkin_mode_ = false;
+  bool galerkin_built_ = false, galerkin_mode_ = false;
   std::vector<double> scratch_;
   std::vector<Vector> krylov_; // BiCGStab's vectors, made on first use
 };
