@@ -1,14 +1,14 @@
 // bench_poisson: the multigrid Poisson solve, speed beside error.
 //
-//   build/benchmarks/bench_poisson [--json FILE] [--threads N] [--quick]
+//   build/benchmarks/bench_poisson [--json FILE] [--threads N] [--nrelax N] [--quick]
 //
 // lap a = -18 pi^2 cos(3 pi x) cos(3 pi y) on [-0.5, 0.5]^2, Dirichlet data from the exact
 // solution, from a zero guess to a 1e-8 reduction of the residual's max norm, V(0, 4)
-// cycles. Cases: uniform8 ... uniform11 (2^L cells across) and adaptive9 ... adaptive12
-// (level L inside a circle of radius 0.25, L - 3 outside; balance fills the levels between).
-// Per case: leaves, cycles, relaxations per level and cycle, wall seconds of the solve
-// (setup excluded: it is the direct factorisation of the root grid, reported apart), the
-// solve's ns per leaf and per leaf and cycle, the max error, threads.
+// cycles (V(0, N) with --nrelax N). Cases: uniform8 ... uniform11 (2^L cells across) and adaptive9 ...
+// adaptive12 (level L inside a circle of radius 0.25, L - 3 outside; balance fills the levels between). Per
+// case: leaves, cycles, relaxations per level and cycle, wall seconds of the solve (setup excluded: it is the
+// direct factorisation of the root grid, reported apart), the solve's ns per leaf and per leaf and cycle, the
+// max error, threads.
 #include <quadflow/quadflow.hpp>
 
 #include <nlohmann/json.hpp>
@@ -34,7 +34,7 @@ struct Result {
   double seconds, setup_seconds, max_error;
 };
 
-Result run(const std::string& name, int level, int inner) {
+Result run(const std::string& name, int level, int inner, int nrelax) {
   const int top = std::max(level, inner);
   qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, top});
   for (;;) {
@@ -56,6 +56,7 @@ Result run(const std::string& name, int level, int inner) {
   qf::Poisson poisson(t, a, b);
   const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   qf::MGParams params;
+  params.nrelax = nrelax;
   const auto st = poisson.solve(params);
   double err = 0.0;
   for (const auto blk : t.leaves())
@@ -70,6 +71,7 @@ Result run(const std::string& name, int level, int inner) {
 int main(int argc, char** argv) {
   std::string json_path;
   bool quick = false;
+  int nrelax = 4;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--json" && a + 1 < argc) {
@@ -81,12 +83,19 @@ int main(int argc, char** argv) {
         return 1;
       }
       omp_set_num_threads(n);
+    } else if (arg == "--nrelax" && a + 1 < argc) {
+      nrelax = std::atoi(argv[++a]);
+      if (nrelax < 1 || nrelax > 16) {
+        std::fprintf(stderr, "bench_poisson: --nrelax %s: must be a whole number from 1 to 16\n", argv[a]);
+        return 1;
+      }
     } else if (arg == "--quick") {
       quick = true;
     } else {
-      std::fprintf(stderr,
-                   "bench_poisson: unknown argument '%s' (allowed: --json FILE, --threads N, --quick)\n",
-                   arg.c_str());
+      std::fprintf(
+          stderr,
+          "bench_poisson: unknown argument '%s' (allowed: --json FILE, --threads N, --nrelax N, --quick)\n",
+          arg.c_str());
       return 1;
     }
   }
@@ -98,7 +107,7 @@ int main(int argc, char** argv) {
   for (int l = 8; l <= last; ++l) cases.push_back({"uniform" + std::to_string(l), {l, 0}});
   for (int l = 9; l <= last + 1; ++l) cases.push_back({"adaptive" + std::to_string(l), {l - 3, l}});
   for (const auto& [name, levels] : cases) {
-    const auto r = run(name, levels.first, levels.second);
+    const auto r = run(name, levels.first, levels.second, nrelax);
     const double per_leaf = 1e9 * r.seconds / static_cast<double>(r.leaves);
     std::printf("%-11s %9lld %6d %6d %9.4f %12.1f %14.1f %10.3e %7d\n", r.name.c_str(),
                 static_cast<long long>(r.leaves), r.cycles, r.nrelax, r.seconds, per_leaf,

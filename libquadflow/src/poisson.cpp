@@ -265,7 +265,7 @@ MGStats Poisson::solve_cg(const MGParams& params) {
 // + lambda e = r), the neighbours' e as they are when c is reached (Gauss-Seidel reads the
 // updated ones). Next to a jump the face's ghost is jump_ghost(inner, next, coarse), its
 // weight 2/3 on e_c moved to the diagonal.
-template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, bool reverse, Op&& op) const {
+template <bool reverse, class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op&& op) const {
   const double* e = t_.cells(f, b);
   const int B = t_.block_size();
   const auto P = t_.stride();
@@ -333,8 +333,11 @@ void Poisson::relax(int k, bool reverse) {
     double* e = t_.cells(e_, b);
     const double* r = t_.cells(r_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    for_each_equation(b, e_, reverse,
-                      [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; });
+    const auto update = [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; };
+    if (reverse)
+      for_each_equation<true>(b, e_, update);
+    else
+      for_each_equation<false>(b, e_, update);
   }
 }
 
@@ -350,8 +353,8 @@ void Poisson::apply_level(int k, Scalar in, Scalar out) {
     const double* e = t_.cells(in, b);
     double* o = t_.cells(out, b);
     const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
-    for_each_equation(b, in, false,
-                      [&](int c, double off, double diag) { o[c] = (off - diag * e[c]) * inv_h2; });
+    for_each_equation<false>(b, in,
+                             [&](int c, double off, double diag) { o[c] = (off - diag * e[c]) * inv_h2; });
   }
 }
 

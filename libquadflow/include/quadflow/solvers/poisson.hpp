@@ -93,7 +93,7 @@ private:
   void use_galerkin(bool on);
   /// out = the level-k operator (what relax solves) on in
   void apply_level(int k, Scalar in, Scalar out);
-  template <class Op> void for_each_equation(std::int32_t b, Scalar f, bool reverse, Op&& op) const;
+  template <bool reverse, class Op> void for_each_equation(std::int32_t b, Scalar f, Op&& op) const;
   double residual_of(Scalar a, Scalar b, Scalar r);
 
   Tree& t_;
