@@ -184,10 +184,12 @@ int main(int argc, char** argv) {
     Result r = run();
     r.threads = omp_get_max_threads();
     const double per_leaf = 1e9 * r.seconds / static_cast<double>(r.leaves);
-    std::printf("%-9s %-24s %8lld %5d %6d %4s %9.4f %9.4f %10.1f %14.1f %10.3e %7d\n", r.name.c_str(),
+    char error[32] = "-";
+    if (r.max_error >= 0.0) std::snprintf(error, sizeof error, "%.3e", r.max_error);
+    std::printf("%-9s %-24s %8lld %5d %6d %4s %9.4f %9.4f %10.1f %14.1f %10s %7d\n", r.name.c_str(),
                 r.preconditioner.c_str(), static_cast<long long>(r.leaves), r.iterations, r.cycles,
-                r.converged ? "yes" : "no", r.seconds, r.setup_seconds, per_leaf, per_leaf / r.cycles,
-                r.max_error, r.threads);
+                r.converged ? "yes" : "no", r.seconds, r.setup_seconds, per_leaf, per_leaf / r.cycles, error,
+                r.threads);
     std::fflush(stdout);
     results.push_back(r);
   }
