@@ -14,3 +14,7 @@ target_link_libraries(bench_poisson PRIVATE quadflow::quadflow nlohmann_json::nl
 add_executable(bench_viscosity bench_viscosity.cpp)
 target_link_libraries(bench_viscosity PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
                                               $<BUILD_INTERFACE:quadflow_build_options>)
+
+add_executable(bench_contact bench_contact.cpp)
+target_link_libraries(bench_contact PRIVATE quadflow::granular nlohmann_json::nlohmann_json
+                                            $<BUILD_INTERFACE:quadflow_build_options>)

@@ -1,6 +1,11 @@
 # libgranular: granular rheologies that plug into libquadflow's properties stage, and the
 # Contact Dynamics reference (independent of the tree).
-add_library(granular src/granular.cpp)
+add_library(granular
+  src/granular.cpp
+  src/contact/detection.cpp
+  src/contact/solver.cpp
+  src/contact/system.cpp
+)
 add_library(quadflow::granular ALIAS granular)
 set_target_properties(granular PROPERTIES EXPORT_NAME granular OUTPUT_NAME quadflow_granular)
 target_include_directories(granular PUBLIC

@@ -21,6 +21,9 @@ qf_unit_test(test_snapshot)
 # the test opens the files with the HDF5 API too, to check what a viewer would read
 target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)
 
+# libgranular's Contact Dynamics module
+add_subdirectory(contact)
+
 # The installed package as an outside project sees it: install into <build>/install-stage,
 # then configure, build and run tests/install/consumer against it (run_consumer.cmake). The
 # consumer gets quadflow's generator, compiler and configuration, and the link options of

@@ -1,0 +1,126 @@
+// The one-step nonsmooth contact problem of Moreau-Jean Contact Dynamics, solved by
+// nonlinear Gauss-Seidel over the contacts (Jean 1999; Moreau 1999; Radjai & Richefeu 2009).
+//
+// Contact alpha joins body i to body j (a wall is a body j with zero inverse mass and radius,
+// moving at its prescribed velocity).
+// With n the unit normal from i to j and t = (-n_y, n_x), the local velocity of j relative to i
+//   u_n = (v_j - v_i).n,   u_t = (v_j - v_i).t - (r_i omega_i + r_j omega_j),
+// and a local impulse P = (P_n, P_t) changes the bodies by
+//   dv_i = -(P_n n + P_t t)/m_i,  domega_i = -r_i P_t/I_i,
+//   dv_j = +(P_n n + P_t t)/m_j,  domega_j = -r_j P_t/I_j.
+// The Delassus block is diagonal for disks: W_nn = 1/m_i + 1/m_j, W_tt = W_nn + r_i^2/I_i + r_j^2/I_j.
+//
+// Per step, given v = v_free + M^-1 sum_alpha H_alpha^T P_alpha, each contact obeys
+//   Signorini-Newton at velocity level: 0 <= P_n  _|_  u_n^{n+1} - target >= 0,
+//   Coulomb with implicit sliding:      |P_t| <= mu P_n;  |P_t| < mu P_n => u_t^{n+1} = 0,
+//                                       else P_t = -mu P_n sign(u_t^{n+1}),
+// with the normal target velocity
+//   target = -e u_n^n   at an impact: u_n^n < 0 and no impulse in the previous step (Newton
+//                       on the pre-impact velocity),
+//   target = 0          otherwise (a persisting contact, or one separating at the step's start).
+// Why persisting contacts are plain velocity Signorini: in a pile at rest the round-off
+// approach velocities of the force-carrying contacts must not bounce, or the sweep chases
+// flip-flopping contacts (velocities alternating in sign, invisible in the theta = 1/2
+// positions) and the forces on the walls stop balancing the weight.
+// The price, in the energy identity of system.hpp: a contact separating at the step's start
+// (u_n^n > 0) and pressed back within the step (a triple collision inside one step) ends at
+// u_n^{n+1} = 0 and adds P_n u_n^n / 2 > 0 to the energy. Letting such contacts reverse to
+// the velocity that keeps their gap constant over the step, theta u^{n+1} + (1 - theta) u^n
+// = 0 (zero work at theta = 1/2), was tried: applied to all separating contacts it sustains
+// a growing flip-flop in a resting pile; restricted to contacts without a previous impulse
+// it misses the gas's cases (the contact had just bounced). The module keeps this law and
+// its tests bound the effect (docs/contact.md: the energy never rises but by this term).
+// Tangential restitution is 0.
+//
+// Activation (the predicted gap). Positions follow the theta scheme,
+// g^{n+1} = g^n + h ((1 - theta) u_n^n + theta u_n^{n+1}). A contact that stays passive this
+// step and reacts in the next one with restitution would reach, at the end of the next step,
+//   g_hat = g^n + h (1 - theta) u_n^n + h (1 - theta e') u_n,   e' = e at an impact, else 0,
+// with u_n the current estimate of u_n^{n+1}. The contact is active (the law above applies)
+// iff g_hat <= 0, otherwise P = 0: it acts in the last step in which it can still prevent an
+// overlap, so an impact leaves no interpenetration to first order in h (gravity's O(h^2 g)
+// apart) and a residual gap below h |u_n^n|. There is no penalty and no position correction:
+// an existing overlap is never pushed apart. A contact at rest under gravity becomes active
+// once its gap is below about h^2 g (one step's approach), so resting contacts keep gaps of
+// that size: a pile settled at one h and continued at a smaller one first drops by them
+// (small impacts everywhere); settle at the h that will be used.
+//
+// NLGS (one contact at a time, Box2D-like flat arrays): with b = u - W P the local velocity
+// without the contact's own impulse, P_n = max(0, (target - b_n)/W_nn) and
+// P_t = clamp(-b_t/W_tt, -mu P_n, mu P_n); this projection is the exact single-contact
+// solution because W_nt = 0 for disks. The body velocities are kept equal to
+// v_free + M^-1 H^T P after every update, so each local velocity costs O(1). Convergence:
+// the relative change of the impulses over a sweep, sum|dP| / sum|P| (both components),
+// is checked every `check_every` sweeps against `tol`; `max_sweeps` caps the sweeps and the
+// statistics say when the cap was hit. Warm start: the impulses the contacts enter with.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace granular::contact {
+
+/// Marks a grain-grain contact in `Contact::wall`.
+inline constexpr std::uint32_t no_wall = std::numeric_limits<std::uint32_t>::max();
+
+/// One candidate contact: two bodies, its frozen geometry for the step, its impulse.
+struct Contact {
+  std::uint32_t i, j;    ///< body indices (for a wall, j = number of disks + wall index)
+  std::uint32_t wall;    ///< wall index, or no_wall for two grains
+  std::uint64_t key;     ///< stable key from the grains' ids (warm start across rebuilds)
+  double nx, ny;         ///< unit normal from i to j
+  double gap;            ///< gap at the start of the step
+  double un0, ut0;       ///< local velocities at the start of the step (u^n)
+  double wn, wt;         ///< Delassus diagonal W_nn, W_tt
+  double wn_inv, wt_inv; ///< 1/W_nn, 1/W_tt
+  double en;             ///< Newton's e this step: e at an impact, else 0
+  double target;         ///< the normal velocity the law aims at (see above)
+  double pn, pt;         ///< impulses of the last solve (force = P / h)
+  bool is_wall() const { return wall != no_wall; }
+};
+
+/// A body as the solver sees it: its velocity (updated in place) and constants.
+struct SolverBody {
+  double vx, vy, omega; ///< velocity: v_free + M^-1 H^T P
+  double inv_m, inv_I;  ///< 1/m, 1/I (0 for a wall)
+  double r;             ///< radius (0 for a wall)
+};
+
+/// Parameters of the NLGS solve.
+struct SolverParams {
+  double tol = 1e-4;          ///< converged when sum|dP| / sum|P| over a sweep <= tol
+  int check_every = 10;       ///< sweeps between convergence checks
+  int max_sweeps = 1000;      ///< cap (the statistics record when it is hit)
+  double relax = 1.0;         ///< relaxation of each local update, in (0, 2)
+  bool shuffle = false;       ///< sweep the contacts in a random order, drawn anew each step
+  std::uint64_t seed = 12345; ///< seed of the shuffle (with the step number: deterministic)
+};
+
+/// Per-step statistics, returned to the caller (the module never prints).
+struct ContactStats {
+  int sweeps = 0;                    ///< NLGS sweeps done
+  double residual = 0.0;             ///< sum|dP| / sum|P| at the last check
+  bool cap_hit = false;              ///< true when max_sweeps ran out before tol
+  double max_interpenetration = 0.0; ///< max overlap -g^{n+1} after the step (length)
+  std::size_t contacts = 0;          ///< candidate contacts
+  std::size_t active = 0;            ///< contacts with P_n > 0
+  bool rebuilt = false;              ///< whether detection rebuilt the candidate list
+};
+
+/// The contact law's data for one step.
+struct StepLaw {
+  double h;     ///< time step
+  double theta; ///< theta of the position update
+  double mu;    ///< Coulomb friction coefficient
+  double e;     ///< Newton's normal restitution
+};
+
+/// Solve the step's contact problem by NLGS. `bodies` hold v_free on entry (the walls after
+/// the disks) and v^{n+1} on return; contacts enter with their warm-start impulses and leave with
+/// the solution. `order` is scratch (its capacity is reused: no allocation once grown).
+ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, const StepLaw& law,
+                        const SolverParams& params, std::uint64_t step, std::vector<std::uint32_t>& order);
+
+} // namespace granular::contact

@@ -1,0 +1,14 @@
+# The Contact Dynamics module's tests: exact outcomes of the Moreau-Jean step (impacts,
+# inclines, static piles, chains, energy) and of the detection. One program per concept.
+function(qf_contact_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE quadflow::granular GTest::gtest GTest::gtest_main
+                                        $<BUILD_INTERFACE:quadflow_build_options>)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit ENVIRONMENT OMP_WAIT_POLICY=passive)
+endfunction()
+
+qf_contact_test(test_contact_impacts)
+qf_contact_test(test_contact_incline)
+qf_contact_test(test_contact_static)
+qf_contact_test(test_contact_energy)
+qf_contact_test(test_contact_detection)
