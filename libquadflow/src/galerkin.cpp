@@ -183,7 +183,7 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
                 if (dom.periodic_y) y = (y + ny) % ny;
                 if (x < 0 || x >= nx || y < 0 || y >= ny)
                   throw std::logic_error("GalerkinMG: a level-0 coupling beyond a side was not folded");
-                entries.emplace_back(static_cast<Eigen::Index>((gx + gy * nx) * C + m),
+                entries.emplace_back(level0_index(b, i, j, m),
                                      static_cast<Eigen::Index>((x + y * nx) * C + n), a);
               }
       }
@@ -423,33 +423,32 @@ void GalerkinMG::prolong_add(int k) {
   }
 }
 
+// Level 0's unknowns in the sparse system: cell (i, j) of root block b, component m.
+std::ptrdiff_t GalerkinMG::level0_index(std::int32_t b, int i, int j, int m) const {
+  const auto& key = t_.topology().key(b);
+  const int B = t_.block_size();
+  const std::int64_t gx = std::int64_t(key.x[0]) * B + i, gy = std::int64_t(key.x[1]) * B + j;
+  return static_cast<std::ptrdiff_t>((gx + gy * coarse_->nx) * C_ + m);
+}
+
 void GalerkinMG::solve_level0() {
-  const auto& topo = t_.topology();
-  const int B = t_.block_size(), C = C_;
+  const int B = t_.block_size();
   const auto P = t_.stride();
   auto& cs = *coarse_;
-  for (std::int32_t b = 0; b < topo.level_begin(1); ++b) {
-    const auto& key = topo.key(b);
-    for (int m = 0; m < C; ++m) {
+  const std::int32_t roots = t_.topology().level_begin(1);
+  for (std::int32_t b = 0; b < roots; ++b)
+    for (int m = 0; m < C_; ++m) {
       const double* f = t_.cells(f_[static_cast<std::size_t>(m)], b);
       for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i)
-          cs.rhs[static_cast<Eigen::Index>(
-              ((std::int64_t(key.x[0]) * B + i) + (std::int64_t(key.x[1]) * B + j) * cs.nx) * C + m)] =
-              f[i + j * P];
+        for (int i = 0; i < B; ++i) cs.rhs[level0_index(b, i, j, m)] = f[i + j * P];
     }
-  }
   cs.x = cs.lu.solve(cs.rhs);
-  for (std::int32_t b = 0; b < topo.level_begin(1); ++b) {
-    const auto& key = topo.key(b);
-    for (int m = 0; m < C; ++m) {
+  for (std::int32_t b = 0; b < roots; ++b)
+    for (int m = 0; m < C_; ++m) {
       double* e = t_.cells(e_[static_cast<std::size_t>(m)], b);
       for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i)
-          e[i + j * P] = cs.x[static_cast<Eigen::Index>(
-              ((std::int64_t(key.x[0]) * B + i) + (std::int64_t(key.x[1]) * B + j) * cs.nx) * C + m)];
+        for (int i = 0; i < B; ++i) e[i + j * P] = cs.x[level0_index(b, i, j, m)];
     }
-  }
 }
 
 long GalerkinMG::cycle(int nu) {

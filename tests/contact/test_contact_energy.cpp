@@ -13,6 +13,8 @@
 //   - grain-grain collisions conserve momentum (gravity off, no walls) to round-off.
 #include <granular/contact/system.hpp>
 
+#include "report.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,13 +23,6 @@
 #include <string>
 
 namespace {
-
-/// A measured value for the test report (RecordProperty), in scientific notation.
-std::string sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4e", v);
-  return buf;
-}
 
 using granular::contact::Params;
 using granular::contact::Segment;

@@ -9,6 +9,8 @@
 // The solver runs at tol 1e-12 (relative impulse change) so "exact" means round-off level.
 #include <granular/contact/system.hpp>
 
+#include "report.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,13 +20,6 @@
 #include <vector>
 
 namespace {
-
-/// A measured value for the test report (RecordProperty), in scientific notation.
-std::string sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4e", v);
-  return buf;
-}
 
 using granular::contact::Params;
 using granular::contact::Segment;

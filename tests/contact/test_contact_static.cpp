@@ -10,6 +10,8 @@
 //     grains and walls the bottom carries the whole weight.
 #include <granular/contact/system.hpp>
 
+#include "report.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,13 +21,6 @@
 #include <vector>
 
 namespace {
-
-/// A measured value for the test report (RecordProperty), in scientific notation.
-std::string sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4e", v);
-  return buf;
-}
 
 using granular::contact::Params;
 using granular::contact::Segment;

@@ -1,21 +1,23 @@
-// BiCGStab preconditioned by one multigrid cycle, for any problem on the cycle: the
-// high-contrast cases (coefficients jumping by 1e3 to 1e6), where a geometric coarse grid
-// with averaged coefficients corrects poorly and the plain cycle slows down or stalls.
+// Krylov solvers preconditioned by one multigrid cycle, for any problem on the cycle: the
+// high-contrast cases (coefficients jumping by 1e3 to 1e6), where the plain cycle slows
+// down or stalls.
 //
 // A Krylov vector is a list of cell fields, one per component (1 for Poisson, 2 for the
 // viscous operator), combined on the leaves. Dot products and norms are the tree's
-// deterministic reductions (same bits on any thread count). BiCGStab rather than CG: the
-// sawtooth V(0, nu) cycle is not a symmetric preconditioner, and the jump ghosts make the
-// operators non-symmetric at resolution jumps. The iteration restarts from the true
-// residual when the recurrence's residual has met the tolerance but the true one has not
-// (they drift apart in round-off when the coefficients span 1e6).
+// deterministic reductions (same bits on any thread count). BiCGStab for the general case:
+// the sawtooth V(0, nu) cycle is not a symmetric preconditioner, and the jump ghosts make
+// the operators non-symmetric at resolution jumps. CG for the symmetric case (a uniform
+// tree), with the symmetric Galerkin cycle. Both restart from the true residual when the
+// recurrence's residual has met the tolerance but the true one has not (they drift apart
+// in round-off when the coefficients span 1e6).
 //
 // A Problem provides, besides the cycle's verbs:
 //   Tree& tree();
 //   std::vector<Scalar> unknown(), residual_fields(), correction_fields();
 //   std::vector<Scalar> work_vector(int k);     k-th work vector, homogeneous conditions
 //   void apply(in, out);                        out = the operator on `in` (homogeneous)
-// The preconditioner is one cycle (mg_cycle) from a zero correction on the residual `in`.
+// The preconditioner is `precondition(in, out, stats)`, by default one cycle (mg_cycle) from a
+// zero correction on the residual `in`.
 #pragma once
 
 #include "quadflow/solvers/multigrid.hpp"
@@ -98,15 +100,17 @@ void precondition(Problem& pb, const Fields& in, const Fields& out, const MGPara
   combine<1>(t, out, {1.0}, {&e});
 }
 
-template <class Problem, class Precondition>
-MGStats bicgstab_solve(Problem& pb, const MGParams& params, Precondition&& precondition) {
+/// The frame both Krylov solvers share: the residual before, the target, and up to 4 runs
+/// of `iterate(r, x, norm, target, stats)` from the true residual r (x = 0, norm its max
+/// norm), each run's x added to the unknown and the true residual taken again (a run stops
+/// on the recurrence's residual, which drifts from the true one in round-off when the
+/// coefficients span 1e6); then the statistics.
+template <class Problem, class Iterate>
+MGStats krylov_restarts(Problem& pb, const MGParams& params, const Fields& x, const Fields& r,
+                        Iterate&& iterate) {
   const auto start = std::chrono::steady_clock::now();
   Tree& t = pb.tree();
-  std::vector<double> scratch;
   const Fields a = pb.unknown(), res = pb.residual_fields();
-  const Fields x = pb.work_vector(0), r = pb.work_vector(1), rhat = pb.work_vector(2), p = pb.work_vector(3),
-               v = pb.work_vector(4), s = pb.work_vector(5), tt = pb.work_vector(6), y = pb.work_vector(7),
-               z = pb.work_vector(8);
   MGStats st;
   st.residual_before = pb.residual();
   const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
@@ -115,9 +119,28 @@ MGStats bicgstab_solve(Problem& pb, const MGParams& params, Precondition&& preco
                         st.iterations < params.max_cycles;
        ++restart) {
     combine<1>(t, r, {1.0}, {&res});
-    combine<1>(t, rhat, {1.0}, {&res});
-    for (const Fields* f : {&x, &p, &v}) combine<1>(t, *f, {0.0}, {&res});
-    double rho = 1.0, alpha = 1.0, omega = 1.0, norm = true_residual;
+    combine<1>(t, x, {0.0}, {&res});
+    iterate(true_residual, target, st);
+    combine<2>(t, a, {1.0, 1.0}, {&a, &x});
+    true_residual = pb.residual();
+  }
+  st.residual_after = true_residual;
+  st.converged = std::isfinite(true_residual) && true_residual <= target;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return st;
+}
+
+template <class Problem, class Precondition>
+MGStats bicgstab_solve(Problem& pb, const MGParams& params, Precondition&& precondition) {
+  Tree& t = pb.tree();
+  std::vector<double> scratch;
+  const Fields x = pb.work_vector(0), r = pb.work_vector(1), rhat = pb.work_vector(2), p = pb.work_vector(3),
+               v = pb.work_vector(4), s = pb.work_vector(5), tt = pb.work_vector(6), y = pb.work_vector(7),
+               z = pb.work_vector(8);
+  return krylov_restarts(pb, params, x, r, [&](double norm, double target, MGStats& st) {
+    combine<1>(t, rhat, {1.0}, {&r});
+    for (const Fields* f : {&p, &v}) combine<1>(t, *f, {0.0}, {&r});
+    double rho = 1.0, alpha = 1.0, omega = 1.0;
     while (std::isfinite(norm) && norm > target && st.iterations < params.max_cycles) {
       const double rho_new = dot(t, rhat, r, scratch);
       const double beta = (rho_new / rho) * (alpha / omega);
@@ -137,13 +160,7 @@ MGStats bicgstab_solve(Problem& pb, const MGParams& params, Precondition&& preco
       ++st.iterations;
       if (omega == 0.0 || rho == 0.0) break; // breakdown: restart from the true residual
     }
-    combine<2>(t, a, {1.0, 1.0}, {&a, &x});
-    true_residual = pb.residual();
-  }
-  st.residual_after = true_residual;
-  st.converged = std::isfinite(true_residual) && true_residual <= target;
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return st;
+  });
 }
 
 template <class Problem> MGStats bicgstab_solve(Problem& pb, const MGParams& params) {
@@ -165,12 +182,9 @@ inline int symmetric_relaxations(const MGParams& params) { return std::max(1, pa
 /// `precondition(in, out, stats)` sets out = M in for a symmetric definite M and counts its
 /// cycles in stats; the other overload uses the problem's own V(nu, nu) cycle.
 template <class Problem, class Precondition>
-MGStats cg_solve(Problem& pb, const MGParams& given, Precondition&& precondition, int kept = 4) {
-  const auto start = std::chrono::steady_clock::now();
-  const MGParams& params = given;
+MGStats cg_solve(Problem& pb, const MGParams& params, Precondition&& precondition, int kept = 4) {
   Tree& t = pb.tree();
   std::vector<double> scratch;
-  const Fields a = pb.unknown(), res = pb.residual_fields();
   const Fields x = pb.work_vector(0), r = pb.work_vector(1), z = pb.work_vector(2);
   std::vector<Fields> d, q; // the kept directions and their images A d, a ring
   for (int k = 0; k < kept; ++k) {
@@ -178,16 +192,7 @@ MGStats cg_solve(Problem& pb, const MGParams& given, Precondition&& precondition
     q.push_back(pb.work_vector(4 + 2 * k));
   }
   std::vector<double> dq(static_cast<std::size_t>(kept), 0.0); // d . A d of each
-  MGStats st;
-  st.residual_before = pb.residual();
-  const double target = params.relative ? params.tolerance * st.residual_before : params.tolerance;
-  double true_residual = st.residual_before;
-  for (int restart = 0; restart < 4 && std::isfinite(true_residual) && true_residual > target &&
-                        st.iterations < params.max_cycles;
-       ++restart) {
-    combine<1>(t, r, {1.0}, {&res});
-    combine<1>(t, x, {0.0}, {&res});
-    double norm = true_residual;
+  return krylov_restarts(pb, params, x, r, [&](double norm, double target, MGStats& st) {
     for (int n = 0; std::isfinite(norm) && norm > target && st.iterations < params.max_cycles; ++n) {
       const auto slot = static_cast<std::size_t>(n % kept);
       precondition(r, z, st);
@@ -206,13 +211,7 @@ MGStats cg_solve(Problem& pb, const MGParams& given, Precondition&& precondition
       combine<2>(t, r, {1.0, -alpha}, {&r, &q[slot]});
       norm = max_norm(t, r, scratch);
     }
-    combine<2>(t, a, {1.0, 1.0}, {&a, &x});
-    true_residual = pb.residual();
-  }
-  st.residual_after = true_residual;
-  st.converged = std::isfinite(true_residual) && true_residual <= target;
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return st;
+  });
 }
 
 } // namespace qf
