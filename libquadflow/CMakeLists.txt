@@ -5,6 +5,7 @@ configure_file(include/quadflow/version.hpp.in
 add_library(quadflow
   src/galerkin.cpp
   src/poisson.cpp
+  src/projection.cpp
   src/snapshot.cpp
   src/viscosity.cpp
   src/aligned.cpp

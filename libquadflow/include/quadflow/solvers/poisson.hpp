@@ -69,6 +69,9 @@ public:
   /// returns its max norm.
   double residual();
   Scalar residual_field() const { return r_; }
+  /// The flux densities alpha grad a of the last residual evaluation (after a solve: of the
+  /// solution) on every face of the leaf tiling, synchronised: the projection's gradient.
+  FaceVector flux() const { return flux_; }
 
   // the verbs of the multigrid cycle (solvers/multigrid.hpp) and of BiCGStab (krylov.hpp)
   Tree& tree() { return t_; }
