@@ -6,6 +6,7 @@ add_library(quadflow
   src/galerkin.cpp
   src/poisson.cpp
   src/projection.cpp
+  src/advection.cpp
   src/snapshot.cpp
   src/viscosity.cpp
   src/aligned.cpp

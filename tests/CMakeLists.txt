@@ -18,6 +18,7 @@ qf_unit_test(test_poisson)
 qf_unit_test(test_viscosity)
 qf_unit_test(test_galerkin)
 qf_unit_test(test_projection)
+qf_unit_test(test_advection)
 qf_unit_test(test_snapshot)
 # the test opens the files with the HDF5 API too, to check what a viewer would read
 target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)

@@ -7,6 +7,7 @@
 #include "quadflow/field/intergrid.hpp"
 #include "quadflow/io/snapshot.hpp"
 #include "quadflow/io/state.hpp"
+#include "quadflow/ns/advection.hpp"
 #include "quadflow/ns/projection.hpp"
 #include "quadflow/solvers/coarse.hpp"
 #include "quadflow/solvers/finite_volume.hpp"
