@@ -314,3 +314,125 @@ TEST(Viscosity, ConjugateGradientOnAUniformTree) {
     EXPECT_LE(st.iterations, contrast == 1.0 ? 6 : 20);
   }
 }
+
+namespace {
+/// Steady layered Couette flow: the bottom at rest, the top at speed 1, periodic in x, eta
+/// per horizontal layer; the exact velocity is piecewise linear, its slope in each layer
+/// proportional to 1 / eta (the shear stress is the same in every layer). The errors are of
+/// u and |v| at the cell centres.
+struct CouetteErrors {
+  double max_uncut = 0.0; ///< largest error over the cells no interface cuts
+  double l1 = 0.0;        ///< L1 error over all cells
+};
+CouetteErrors layered_couette(int level, int fine, const std::vector<double>& bounds,
+                              const std::vector<double>& etas, const std::function<bool(double)>& refine,
+                              qf::MGStats& st) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1, true, false}, {8, std::max(level, fine)});
+  for (;;) {
+    const auto s = t.adapt_cells([&](std::int32_t b, int, int j) {
+      return t.level(b) < level || (refine(t.y(b, j)) && t.level(b) < fine) ? Decision::refine
+                                                                            : Decision::keep;
+    });
+    if (s.refined == 0) break;
+  }
+  // the exact profile
+  std::vector<double> edges{0.0};
+  for (const double y : bounds) edges.push_back(y);
+  edges.push_back(1.0);
+  double resistance = 0.0;
+  for (std::size_t k = 0; k < etas.size(); ++k) resistance += (edges[k + 1] - edges[k]) / etas[k];
+  const double stress = 1.0 / resistance;
+  // a cell's eta: the harmonic mean of the layers over its height (the shear stress is the
+  // same in every layer, so this is the cell's exact effective viscosity)
+  auto cell_eta = [&](double y, double h) {
+    double inverse = 0.0;
+    for (std::size_t k = 0; k < etas.size(); ++k) {
+      const double overlap =
+          std::max(0.0, std::min(y + 0.5 * h, edges[k + 1]) - std::max(y - 0.5 * h, edges[k]));
+      inverse += overlap / h / etas[k];
+    }
+    return 1.0 / inverse;
+  };
+  auto exact = [&](double y) {
+    double u = 0.0;
+    std::size_t k = 0;
+    for (; k + 1 < etas.size() && y > edges[k + 1]; ++k) u += (edges[k + 1] - edges[k]) * stress / etas[k];
+    return u + (y - edges[k]) * stress / etas[k];
+  };
+  // a cell an interface cuts (where the exact profile has its kink: a cell value and the
+  // centre's exact value differ there by the kink's offset, O(h) with a coefficient that
+  // depends on where in the cell it falls)
+  auto cut = [&](double y, double h) {
+    for (const double yb : bounds)
+      if (std::abs(y - yb) < 0.5 * h) return true;
+    return false;
+  };
+  auto u = t.add_vector("u");
+  auto b = t.add_vector("b");
+  auto e = t.add_scalar("eta");
+  for (const auto blk : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) t.at(e, blk, i, j) = cell_eta(t.y(blk, j), t.h(blk));
+  t.set_bc(u.x, Side::bottom, qf::dirichlet(0.0));
+  t.set_bc(u.x, Side::top, qf::dirichlet(1.0));
+  t.set_bc(u.y, Side::bottom, qf::dirichlet(0.0));
+  t.set_bc(u.y, Side::top, qf::dirichlet(0.0));
+  qf::Viscosity viscosity(t, u, b, e);
+  qf::MGParams params;
+  params.galerkin = true;
+  params.tolerance = 1e-10;
+  params.max_cycles = 40;
+  st = viscosity.solve_bicgstab(params);
+  CouetteErrors err;
+  for (const auto blk : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const double ee =
+            std::max(std::abs(t.at(u.x, blk, i, j) - exact(t.y(blk, j))), std::abs(t.at(u.y, blk, i, j)));
+        err.l1 += ee * t.h(blk) * t.h(blk);
+        if (!cut(t.y(blk, j), t.h(blk))) err.max_uncut = std::max(err.max_uncut, ee);
+      }
+  return err;
+}
+} // namespace
+
+TEST(Viscosity, LayeredCouetteWithInterfacesOnFacesIsExact) {
+  // layers of eta 1e-2, 1e4, 1 (a contrast of 1e6) with their interfaces on cell faces, a
+  // uniform level-6 tree and one two levels finer within 0.1 of the interfaces: the harmonic
+  // face and vertex viscosities carry the shear stress across exactly, so the
+  // piecewise-linear profile is the discrete solution: error below 1e-6 of the plate speed
+  // (measured 5e-10 and 1e-11, the solve's tolerance)
+  for (const int fine : {6, 8}) {
+    qf::MGStats st;
+    const auto err = layered_couette(
+        6, fine, {0.25, 0.625}, {1e-2, 1e4, 1.0},
+        [](double y) { return std::abs(y - 0.25) < 0.1 || std::abs(y - 0.625) < 0.1; }, st);
+    std::printf("levels 6/%d: error %.2e, %d iterations, residual %.2e -> %.2e\n", fine, err.max_uncut,
+                st.iterations, st.residual_before, st.residual_after);
+    EXPECT_TRUE(st.converged);
+    EXPECT_LE(err.max_uncut, 1e-6);
+  }
+}
+
+TEST(Viscosity, LayeredCouetteWithInterfacesInsideCellsConverges) {
+  // the same layers with their interfaces inside cells (0.3 and 0.6), each cell's eta the
+  // harmonic mean over its height; the soft bottom layer two levels finer than the rest, so
+  // that a resolution jump lies at the first interface; all levels raised together. Off the
+  // cut cells the profile is exact to the solve's tolerance (below 1e-7); over all cells the
+  // L1 error converges at first order or better (the cut cells' kink, O(h) in O(h) of the
+  // height: measured orders 2.7 and 1.3)
+  double previous = 0.0;
+  for (int level = 5; level <= 7; ++level) {
+    qf::MGStats st;
+    const auto err = layered_couette(
+        level, level + 2, {0.3, 0.6}, {1e-2, 1e4, 1.0}, [](double y) { return y < 0.3; }, st);
+    std::printf("levels %d/%d: L1 error %.3e, off the cut cells %.2e, %d iterations\n", level, level + 2,
+                err.l1, err.max_uncut, st.iterations);
+    EXPECT_TRUE(st.converged);
+    EXPECT_LE(err.max_uncut, 1e-7);
+    if (previous > 0) {
+      EXPECT_GE(std::log2(previous / err.l1), 1.0) << "level " << level;
+    }
+    previous = err.l1;
+  }
+}
