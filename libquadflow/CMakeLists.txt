@@ -7,6 +7,7 @@ add_library(quadflow
   src/poisson.cpp
   src/projection.cpp
   src/advection.cpp
+  src/navier_stokes.cpp
   src/snapshot.cpp
   src/viscosity.cpp
   src/aligned.cpp

@@ -19,6 +19,9 @@ qf_unit_test(test_viscosity)
 qf_unit_test(test_galerkin)
 qf_unit_test(test_projection)
 qf_unit_test(test_advection)
+qf_unit_test(test_cavity)
+# published data the tests compare against
+target_compile_definitions(test_cavity PRIVATE QF_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference")
 qf_unit_test(test_snapshot)
 # the test opens the files with the HDF5 API too, to check what a viewer would read
 target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)

@@ -8,6 +8,7 @@
 #include "quadflow/io/snapshot.hpp"
 #include "quadflow/io/state.hpp"
 #include "quadflow/ns/advection.hpp"
+#include "quadflow/ns/navier_stokes.hpp"
 #include "quadflow/ns/projection.hpp"
 #include "quadflow/solvers/coarse.hpp"
 #include "quadflow/solvers/finite_volume.hpp"

@@ -37,6 +37,9 @@ public:
   /// statistics are the pressure solve's (converged false: the caller decides).
   MGStats project(double dt, const MGParams& params = {}, Vector u = {});
 
+  /// alpha grad p on the faces of the last projection (synchronised)
+  FaceVector gradient() const { return poisson_->flux(); }
+
   /// The largest |div(uf)| over the leaves (uf synchronised first).
   double max_divergence();
 

@@ -1,0 +1,200 @@
+// The Navier-Stokes time step; the equations, the stages and the choices are in
+// ns/navier_stokes.hpp.
+#include "quadflow/ns/navier_stokes.hpp"
+
+#include "quadflow/tree/iterate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace qf {
+
+NavierStokes::NavierStokes(Tree& tree, NSParams params) : t_(tree), params_(params) {
+  if (!(params_.cfl > 0.0 && params_.cfl <= 0.5))
+    throw std::invalid_argument("NavierStokes: cfl must be in (0, 0.5]");
+  if (!(params_.dt_max > 0.0)) throw std::invalid_argument("NavierStokes: dt_max must be positive");
+  if (!(params_.growth >= 1.0)) throw std::invalid_argument("NavierStokes: growth must be >= 1");
+  u = t_.add_vector(t_.unused_name("u"));
+  g = t_.add_vector(t_.unused_name("g"));
+  uf = t_.add_face_vector(t_.unused_name("uf"));
+  p = t_.add_scalar(t_.unused_name("p"));
+  rho = t_.add_scalar(t_.unused_name("rho"));
+  eta = t_.add_scalar(t_.unused_name("eta"));
+  alpha_ = t_.add_face_vector(t_.unused_name("alpha"));
+  rhs_ = t_.add_vector(t_.unused_name("u.rhs"));
+  lambda_ = t_.add_scalar(t_.unused_name("u.lambda"));
+  for (const auto f : {u.x, u.y, g.x, g.y, p, eta}) std::fill(t_.data(f).begin(), t_.data(f).end(), 0.0);
+  std::fill(t_.data(rho).begin(), t_.data(rho).end(), 1.0);
+  std::fill(t_.data(uf).begin(), t_.data(uf).end(), 0.0);
+  advection_ = std::make_unique<Advection>(t_, uf);
+}
+
+NavierStokes::~NavierStokes() = default;
+
+void NavierStokes::add_hook(Stage stage, std::string name, Hook hook) {
+  hooks_[static_cast<std::size_t>(stage)].emplace_back(std::move(name), std::move(hook));
+}
+
+void NavierStokes::refresh() {
+  set_alpha();
+  if (!projection_)
+    projection_ = std::make_unique<Projection>(t_, uf, p, alpha_);
+  else
+    projection_->refresh();
+  if (!viscosity_) viscosity_ = std::make_unique<Viscosity>(t_, u, rhs_, eta, lambda_);
+  // the face velocity of the initial u (its boundary faces from u's conditions)
+  const double keep_ax = params_.ax, keep_ay = params_.ay;
+  params_.ax = params_.ay = 0.0;
+  face_velocity();
+  params_.ax = keep_ax;
+  params_.ay = keep_ay;
+}
+
+// alpha = 1 / rho on the faces: the mean of the two cells' 1 / rho (a ghost's across a
+// resolution jump or beyond a side), synchronised
+void NavierStokes::set_alpha() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  t_.fill_ghosts(rho, Halo{1, false});
+  for_each_leaf(t_, [&](std::int32_t b) {
+    const double* r = t_.cells(rho, b);
+    double* ax = t_.face_x(alpha_, b);
+    double* ay = t_.face_y(alpha_, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) ax[i + j * (B + 1)] = 0.5 * (1.0 / r[i - 1 + j * P] + 1.0 / r[i + j * P]);
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i) ay[i + j * B] = 0.5 * (1.0 / r[i + (j - 1) * P] + 1.0 / r[i + j * P]);
+  });
+  t_.sync_faces(alpha_);
+}
+
+// uf = the mean of the two cells' normal velocity (beyond a side the ghost's, so the face
+// takes the boundary condition's value), plus dt a on the faces inside the domain
+void NavierStokes::face_velocity() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  t_.fill_ghosts(u.x, Halo{1, false});
+  t_.fill_ghosts(u.y, Halo{1, false});
+  const auto& topo = t_.topology();
+  const double kx = dt_ * params_.ax, ky = dt_ * params_.ay;
+  for_each_leaf(t_, [&](std::int32_t b) {
+    const double* ux = t_.cells(u.x, b);
+    const double* uy = t_.cells(u.y, b);
+    double* fx = t_.face_x(uf, b);
+    double* fy = t_.face_y(uf, b);
+    const bool out_w = topo.neighbour(b, Tree::Topo::direction({-1, 0})) == Tree::Topo::outside;
+    const bool out_e = topo.neighbour(b, Tree::Topo::direction({1, 0})) == Tree::Topo::outside;
+    const bool out_s = topo.neighbour(b, Tree::Topo::direction({0, -1})) == Tree::Topo::outside;
+    const bool out_n = topo.neighbour(b, Tree::Topo::direction({0, 1})) == Tree::Topo::outside;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) {
+        const bool side = (i == 0 && out_w) || (i == B && out_e);
+        fx[i + j * (B + 1)] = 0.5 * (ux[i - 1 + j * P] + ux[i + j * P]) + (side ? 0.0 : kx);
+      }
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const bool side = (j == 0 && out_s) || (j == B && out_n);
+        fy[i + j * B] = 0.5 * (uy[i + (j - 1) * P] + uy[i + j * P]) + (side ? 0.0 : ky);
+      }
+  });
+  t_.sync_faces(uf);
+}
+
+StepStats NavierStokes::step() {
+  if (!projection_) throw std::logic_error("NavierStokes::step: call refresh() first");
+  StepStats st;
+  // the time step
+  const double cfl_dt = advection_->max_dt(params_.cfl);
+  dt_ = cfl_dt;
+  st.dt_limit = "cfl";
+  if (params_.dt_max < dt_) {
+    dt_ = params_.dt_max;
+    st.dt_limit = "dt_max";
+  }
+  if (previous_dt_ > 0.0) {
+    const double grown = params_.growth * previous_dt_;
+    if (grown < dt_) {
+      dt_ = grown;
+      st.dt_limit = "growth";
+    }
+  }
+  st.dt = dt_;
+  st.t = t_now_;
+  auto run = [&](Stage s) {
+    for (auto& [name, hook] : hooks_[static_cast<std::size_t>(s)]) hook(*this);
+  };
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  std::vector<double> scratch;
+
+  run(Stage::properties);
+
+  advection_->advect(u.x, dt_);
+  advection_->advect(u.y, dt_);
+  run(Stage::advection);
+
+  const double viscous = max_over_leaves(t_, scratch, [&](std::int32_t b) {
+    const double* e = t_.cells(eta, b);
+    double m = 0.0;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) m = std::max(m, std::abs(e[i + j * P]));
+    return m;
+  });
+  if (viscous > 0.0) {
+    for_each_leaf(t_, [&](std::int32_t b) {
+      const double* r = t_.cells(rho, b);
+      double* lam = t_.cells(lambda_, b);
+      for (int m = 0; m < 2; ++m) {
+        double* v = t_.cells(m ? u.y : u.x, b);
+        const double* gg = t_.cells(m ? g.y : g.x, b);
+        double* f = t_.cells(m ? rhs_.y : rhs_.x, b);
+        for (int j = 0; j < B; ++j)
+          for (int i = 0; i < B; ++i) {
+            const int c = i + j * static_cast<int>(P);
+            v[c] += dt_ * gg[c];
+            f[c] = -r[c] * v[c] / dt_;
+            lam[c] = -r[c] / dt_;
+          }
+      }
+    });
+    viscosity_->refresh();
+    st.viscous = viscosity_->solve_bicgstab(params_.viscous);
+    for_each_leaf(t_, [&](std::int32_t b) {
+      for (int m = 0; m < 2; ++m) {
+        double* v = t_.cells(m ? u.y : u.x, b);
+        const double* gg = t_.cells(m ? g.y : g.x, b);
+        for (int j = 0; j < B; ++j)
+          for (int i = 0; i < B; ++i) v[i + j * P] -= dt_ * gg[i + j * P];
+      }
+    });
+  }
+  run(Stage::viscosity);
+
+  set_alpha();
+  projection_->refresh();
+  face_velocity();
+  st.pressure = projection_->project(dt_, params_.pressure, u);
+  const FaceVector flux = projection_->gradient();
+  for_each_leaf(t_, [&](std::int32_t b) {
+    const double* gx = t_.face_x(flux, b);
+    const double* gy = t_.face_y(flux, b);
+    double* cx = t_.cells(g.x, b);
+    double* cy = t_.cells(g.y, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        cx[i + j * P] = -0.5 * (gx[i + j * (B + 1)] + gx[i + 1 + j * (B + 1)]);
+        cy[i + j * P] = -0.5 * (gy[i + j * B] + gy[i + (j + 1) * B]);
+      }
+  });
+  run(Stage::projection);
+  run(Stage::adapt);
+  run(Stage::output);
+  t_now_ += dt_;
+  ++steps_;
+  previous_dt_ = dt_;
+  run(Stage::end_of_step);
+  return st;
+}
+
+} // namespace qf
