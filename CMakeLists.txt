@@ -31,6 +31,7 @@ include(QuadflowWarnings)
 
 add_subdirectory(libquadflow)
 add_subdirectory(libgranular)
+add_subdirectory(examples)
 
 if(QF_BUILD_TESTS)
   enable_testing()

@@ -34,6 +34,8 @@ bench: build
 	@$(BUILD)/benchmarks/bench_kernels --json out/bench/bench_kernels.json
 	@$(BUILD)/benchmarks/bench_poisson --json out/bench/bench_poisson.json
 	@$(BUILD)/benchmarks/bench_viscosity --json out/bench/bench_viscosity.json
+	@$(BUILD)/benchmarks/bench_cavity --json out/bench/bench_cavity.json
+	@$(BUILD)/benchmarks/bench_contact --json out/bench/bench_contact.json
 
 # ctest through the asan test preset: it carries the sanitizers' runtime options
 # (ASAN_OPTIONS, UBSAN_OPTIONS) and the exclusion of label validate, in one place.

@@ -15,6 +15,11 @@ add_executable(bench_viscosity bench_viscosity.cpp)
 target_link_libraries(bench_viscosity PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
                                               $<BUILD_INTERFACE:quadflow_build_options>)
 
+add_executable(bench_cavity bench_cavity.cpp)
+target_link_libraries(bench_cavity PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
+                                           $<BUILD_INTERFACE:quadflow_build_options>)
+target_compile_definitions(bench_cavity PRIVATE QF_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")
+
 add_executable(bench_contact bench_contact.cpp)
 target_link_libraries(bench_contact PRIVATE quadflow::granular nlohmann_json::nlohmann_json
                                             $<BUILD_INTERFACE:quadflow_build_options>)

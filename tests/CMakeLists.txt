@@ -29,6 +29,14 @@ target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)
 # libgranular's Contact Dynamics module
 add_subdirectory(contact)
 
+# Long physics validations: make validate (ctest label "validate"), not make test
+add_executable(test_cavity_128 validate/test_cavity_128.cpp)
+target_link_libraries(test_cavity_128 PRIVATE quadflow::quadflow GTest::gtest GTest::gtest_main
+                                              $<BUILD_INTERFACE:quadflow_build_options>)
+target_compile_definitions(test_cavity_128 PRIVATE QF_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference")
+gtest_discover_tests(test_cavity_128 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS validate TIMEOUT 3600
+                     ENVIRONMENT OMP_WAIT_POLICY=passive)
+
 # The installed package as an outside project sees it: install into <build>/install-stage,
 # then configure, build and run tests/install/consumer against it (run_consumer.cmake). The
 # consumer gets quadflow's generator, compiler and configuration, and the link options of

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace qf {
@@ -15,6 +16,8 @@ NavierStokes::NavierStokes(Tree& tree, NSParams params) : t_(tree), params_(para
     throw std::invalid_argument("NavierStokes: cfl must be in (0, 0.5]");
   if (!(params_.dt_max > 0.0)) throw std::invalid_argument("NavierStokes: dt_max must be positive");
   if (!(params_.growth >= 1.0)) throw std::invalid_argument("NavierStokes: growth must be >= 1");
+  if (!(params_.hold > 0.0 && params_.hold <= 1.0))
+    throw std::invalid_argument("NavierStokes: hold must be in (0, 1]");
   u = t_.add_vector(t_.unused_name("u"));
   g = t_.add_vector(t_.unused_name("g"));
   uf = t_.add_face_vector(t_.unused_name("uf"));
@@ -32,11 +35,25 @@ NavierStokes::NavierStokes(Tree& tree, NSParams params) : t_(tree), params_(para
 
 NavierStokes::~NavierStokes() = default;
 
+// Whether field f differs, anywhere on the leaves, from the copy `seen` (which then takes
+// its values). Bitwise: a property that comes back to the same value is not a change.
+bool NavierStokes::changed(Scalar f, Array& seen) {
+  const auto& now = t_.data(f);
+  if (seen.size() == now.size() && std::memcmp(seen.data(), now.data(), now.size() * sizeof(double)) == 0)
+    return false;
+  seen = now;
+  return true;
+}
+
 void NavierStokes::add_hook(Stage stage, std::string name, Hook hook) {
   hooks_[static_cast<std::size_t>(stage)].emplace_back(std::move(name), std::move(hook));
 }
 
 void NavierStokes::refresh() {
+  rho_seen_.clear(); // the tree's shape may have changed: every solver is made again below
+  eta_seen_.clear();
+  lambda_seen_.clear();
+  changed(rho, rho_seen_);
   set_alpha();
   if (!projection_)
     projection_ = std::make_unique<Projection>(t_, uf, p, alpha_);
@@ -118,6 +135,13 @@ StepStats NavierStokes::step() {
       dt_ = grown;
       st.dt_limit = "growth";
     }
+    // the previous step kept while it is within the limits and above `hold` of them: the
+    // implicit viscous operator (-rho / dt on its diagonal) and its Galerkin levels are then
+    // built again only when the step really changes, not at every wobble of the CFL limit
+    if (previous_dt_ <= dt_ && previous_dt_ >= params_.hold * dt_) {
+      dt_ = previous_dt_;
+      st.dt_limit = "held";
+    }
   }
   st.dt = dt_;
   st.t = t_now_;
@@ -158,7 +182,10 @@ StepStats NavierStokes::step() {
           }
       }
     });
-    viscosity_->refresh();
+    // eta and lambda = -rho / dt: the coefficients, the coarsest level and the Galerkin
+    // stencils again only when they changed (a flow of constant properties and steady dt
+    // builds them once)
+    if (changed(eta, eta_seen_) || changed(lambda_, lambda_seen_)) viscosity_->refresh();
     st.viscous = viscosity_->solve_bicgstab(params_.viscous);
     for_each_leaf(t_, [&](std::int32_t b) {
       for (int m = 0; m < 2; ++m) {
@@ -171,8 +198,10 @@ StepStats NavierStokes::step() {
   }
   run(Stage::viscosity);
 
-  set_alpha();
-  projection_->refresh();
+  if (changed(rho, rho_seen_)) {
+    set_alpha();
+    projection_->refresh();
+  }
   face_velocity();
   st.pressure = projection_->project(dt_, params_.pressure, u);
   const FaceVector flux = projection_->gradient();

@@ -5,8 +5,9 @@
 //
 //     rho (du/dt + u.grad u) = -grad p + div(2 eta D(u)) + rho a,      div(u) = 0
 //
-// One step, of length dt = min(CFL limit, dt_max, growth x the previous dt) (which limit
-// was active is in the step's statistics):
+// One step, of length dt = min(CFL limit, dt_max, growth x the previous dt), or the previous
+// dt while it is within [hold, 1] of that (which limit was active is in the step's
+// statistics):
 //   properties  hooks set rho and eta (cell fields, 1 and 0 by default);
 //   advection   u advected by the face velocity uf of the last projection
 //               (Bell-Colella-Glaz, conservative, ns/advection.hpp);
@@ -52,6 +53,7 @@ struct NSParams {
   double cfl = 0.5;          ///< advective Courant number of the time step (<= 1/2)
   double dt_max = 1e30;      ///< the user's largest time step
   double growth = 1.1;       ///< the step grows by at most this factor from one to the next
+  double hold = 0.9;         ///< the previous step is kept while it is within [hold, 1] of the limits
   double ax = 0.0, ay = 0.0; ///< body acceleration (gravity)
   /// the solves' parameters. Pressure: an absolute 1e-6 on div(alpha grad p) - div(uf*) / dt,
   /// so that |div uf| <= 1e-6 dt after the projection (a relative tolerance fails near a
@@ -68,7 +70,7 @@ struct NSParams {
 
 struct StepStats {
   double t = 0.0, dt = 0.0;
-  const char* dt_limit = ""; ///< "cfl", "dt_max" or "growth"
+  const char* dt_limit = ""; ///< "cfl", "dt_max", "growth" or "held"
   MGStats pressure, viscous;
 };
 
@@ -99,6 +101,7 @@ public:
 private:
   void face_velocity();
   void set_alpha();
+  bool changed(Scalar f, Array& seen);
 
   Tree& t_;
   NSParams params_;
@@ -110,6 +113,7 @@ private:
   std::unique_ptr<Projection> projection_;
   std::unique_ptr<Viscosity> viscosity_;
   double t_now_ = 0.0, dt_ = 0.0, previous_dt_ = 0.0;
+  Array rho_seen_, eta_seen_, lambda_seen_; // the values the solvers were last built for
   long steps_ = 0;
 };
 

@@ -1,0 +1,84 @@
+// bench_cavity: the lid-driven cavity at Re = 100, from rest to a steady state, against
+// Ghia, Ghia & Shin (1982): the flow solver's first curve of speed against error.
+//
+//   build/benchmarks/bench_cavity [--json FILE] [--threads N] [--full]
+//
+// Levels 5 to 7 (32^2 to 128^2; --full adds 256^2). Per case: leaves, steps to steady (the
+// largest change of u per unit time below 1e-5), wall seconds, cell-steps per second
+// (leaves x steps / seconds), the largest deviation of the centreline velocities from
+// Ghia's tables (u on x = 0.5, v on y = 0.5), psi_min, threads.
+#include "../examples/cavity/cavity_case.hpp"
+
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#ifndef QF_REFERENCE_DIR
+#error "QF_REFERENCE_DIR: the folder of the reference data"
+#endif
+
+int main(int argc, char** argv) {
+  std::string json_path;
+  bool full = false;
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    if (arg == "--json" && a + 1 < argc) {
+      json_path = argv[++a];
+    } else if (arg == "--threads" && a + 1 < argc) {
+      const int n = std::atoi(argv[++a]);
+      if (n < 1) {
+        std::fprintf(stderr, "bench_cavity: --threads %s: must be a whole number >= 1\n", argv[a]);
+        return 1;
+      }
+      omp_set_num_threads(n);
+    } else if (arg == "--full") {
+      full = true;
+    } else {
+      std::fprintf(stderr,
+                   "bench_cavity: unknown argument '%s' (allowed: --json FILE, --threads N, --full)\n",
+                   arg.c_str());
+      return 1;
+    }
+  }
+  const std::string ref = QF_REFERENCE_DIR;
+  const auto ghia_u = cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0);
+  const auto ghia_v = cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0);
+  nlohmann::json j;
+  j["cases"] = nlohmann::json::array();
+  std::printf("%-10s %8s %7s %9s %16s %12s %10s %7s\n", "case", "leaves", "steps", "seconds", "cell-steps/s",
+              "max dev", "psi_min", "threads");
+  for (int level = 5; level <= (full ? 8 : 7); ++level) {
+    cavity::Settings s;
+    s.level = level;
+    const auto r = cavity::run(s);
+    const double dev = std::max(cavity::deviation(r.u_line, ghia_u), cavity::deviation(r.v_line, ghia_v));
+    const double rate = static_cast<double>(r.leaves) * static_cast<double>(r.steps) / r.seconds;
+    const std::string name = "re100_" + std::to_string(1 << level);
+    std::printf("%-10s %8lld %7ld %9.2f %16.3e %12.4f %10.6f %7d\n", name.c_str(),
+                static_cast<long long>(r.leaves), r.steps, r.seconds, rate, dev, r.psi_min,
+                omp_get_max_threads());
+    std::fflush(stdout);
+    j["cases"].push_back({{"name", name},
+                          {"leaves", r.leaves},
+                          {"steps", r.steps},
+                          {"seconds", r.seconds},
+                          {"cell_steps_per_s", rate},
+                          {"max_dev_ghia", dev},
+                          {"psi_min", r.psi_min},
+                          {"steady", r.steady},
+                          {"threads", omp_get_max_threads()}});
+  }
+  if (!json_path.empty()) {
+    std::ofstream out(json_path);
+    if (!out) {
+      std::fprintf(stderr, "bench_cavity: cannot write '%s'\n", json_path.c_str());
+      return 1;
+    }
+    out << j.dump(2) << "\n";
+  }
+  return 0;
+}

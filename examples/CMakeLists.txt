@@ -1,0 +1,5 @@
+# Example programs: one physical case each, built as build/examples/NAME.
+add_executable(cavity cavity/cavity.cpp)
+target_link_libraries(cavity PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
+                                     $<BUILD_INTERFACE:quadflow_build_options>)
+set_target_properties(cavity PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
