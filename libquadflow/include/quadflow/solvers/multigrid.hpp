@@ -33,8 +33,9 @@ struct MGParams {
   int max_cycles = 30;
   int min_cycles = 0;
   int nrelax = 4; ///< relaxations per level and cycle (CG's symmetric cycle: nrelax / 2 each way)
-  /// the Krylov solvers' preconditioner: the Galerkin cycle (solvers/galerkin.hpp) instead
-  /// of the sawtooth, for coefficient jumps of 1e4 to 1e6
+  /// coarse levels by Galerkin products (solvers/galerkin.hpp) instead of rediscretised
+  /// coefficients, in the cycle and in the Krylov solvers' preconditioner: for coefficient
+  /// jumps of 1e4 to 1e6
   bool galerkin = false;
 };
 

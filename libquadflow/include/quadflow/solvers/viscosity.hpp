@@ -6,25 +6,28 @@
 //     d/dx(2 eta du/dx) + d/dy(tau) + lambda u = b_u,   tau = eta (du/dy + dv/dx)
 //     d/dx(tau) + d/dy(2 eta dv/dy) + lambda v = b_v
 // Finite volumes as in Poisson, on the faces of the leaf tiling (owned once, synchronised):
-// the normal stresses 2 eta du_n/dn on the faces from the two cells beside each (eta the
-// mean of the two), the shear stress tau at the cell vertices from the four cells around
-// each (eta the mean of the four), averaged to a face from its two ends. Why the vertices:
-// the shear part is then the gradient of the sum over vertices of eta (du/dy + dv/dx)^2, a
-// square, so the discrete operator is symmetric and negative definite for any eta, like
-// the continuous one. (A collocated shear with face-averaged cross derivatives, as Basilisk
-// writes it, is not symmetric: across a jump of eta its cross terms, weighted by the
-// difference of two faces' eta, outweigh the diagonal, and the relaxation stalled at a
-// contrast of 1e2 and diverged at 1e6 when measured.)
+// the normal stresses 2 eta du_n/dn on the faces, the shear stress tau at the cell vertices,
+// averaged to a face from its two ends. Why the vertices: the shear part is then the
+// gradient of the sum over vertices of eta (du/dy + dv/dx)^2, a square, so the discrete
+// operator is symmetric and negative definite for any eta, like the continuous one. (A
+// collocated shear with face-averaged cross derivatives, as Basilisk writes it, is not
+// symmetric: across a jump of eta its cross terms outweigh the diagonal, and the relaxation
+// stalled at a contrast of 1e2 and diverged at 1e6 when measured.) The face and vertex
+// viscosities are harmonic means of the 2 and 4 cells (what keeps a soft cell beside a
+// stiff one soft, and carries a layered shear flow's stress exactly), computed once per
+// refresh(). eta is the solver's own copy of the caller's field, prolonged by injection:
+// across a resolution jump a ghost takes the coarse cell's viscosity.
 //
 // Relaxation is coupled Gauss-Seidel: each cell's u is updated from the x-equation with the
-// current v around it, then its v from the y-equation, so the cross terms are implicit in
-// the solve (never lagged from an old time level). The coarsest level, the root blocks'
-// grid, is solved directly: its operator, cross terms and boundary conditions included, is
-// assembled by probing the level's stencil with coloured unit vectors (9 colours per
-// component, 4 per direction across a periodic side: every 3 x 3 neighbourhood sees each
-// colour once) and factorised once. Coarse coefficients: eta and lambda volume-averaged.
-// At resolution jumps the ghosts are the tree's bilinear prolongations (conservative,
-// second order overall; Poisson's quadratic jump ghost is not applied to the vector yet).
+// current v around it, then its v from the y-equation (the reverse sweep: v then u, the
+// cells backwards), so the cross terms are implicit in the solve (never lagged from an old
+// time level). The coarsest level, the root blocks' grid, is solved directly: its operator,
+// cross terms and boundary conditions included, is assembled by probing the level's
+// stencil with coloured unit vectors (solvers/coarse.hpp) and factorised. Coarse levels:
+// eta and lambda volume-averaged (rediscretised), or with params.galerkin the Galerkin
+// products of solvers/galerkin.hpp, which viscosity contrasts of 1e4 to 1e6 need. At
+// resolution jumps the ghosts are the tree's bilinear prolongations (conservative, second
+// order overall; Poisson's quadratic jump ghost is not applied to the vector yet).
 #pragma once
 
 #include "quadflow/solvers/coarse.hpp"
