@@ -8,6 +8,7 @@
 // (leaves x steps / seconds), the largest deviation of the centreline velocities from
 // Ghia's tables (u on x = 0.5, v on y = 0.5), psi_min, threads.
 #include "../examples/cavity/cavity_case.hpp"
+#include "arguments.hpp"
 
 #include <nlohmann/json.hpp>
 #include <omp.h>
@@ -22,28 +23,10 @@
 #endif
 
 int main(int argc, char** argv) {
-  std::string json_path;
+  bench::Arguments args("bench_cavity");
   bool full = false;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--json" && a + 1 < argc) {
-      json_path = argv[++a];
-    } else if (arg == "--threads" && a + 1 < argc) {
-      const int n = std::atoi(argv[++a]);
-      if (n < 1) {
-        std::fprintf(stderr, "bench_cavity: --threads %s: must be a whole number >= 1\n", argv[a]);
-        return 1;
-      }
-      omp_set_num_threads(n);
-    } else if (arg == "--full") {
-      full = true;
-    } else {
-      std::fprintf(stderr,
-                   "bench_cavity: unknown argument '%s' (allowed: --json FILE, --threads N, --full)\n",
-                   arg.c_str());
-      return 1;
-    }
-  }
+  args.flag("--full", full);
+  if (!args.parse(argc, argv)) return 1;
   const std::string ref = QF_REFERENCE_DIR;
   const auto ghia_u = cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0);
   const auto ghia_v = cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0);
@@ -72,13 +55,6 @@ int main(int argc, char** argv) {
                           {"steady", r.steady},
                           {"threads", omp_get_max_threads()}});
   }
-  if (!json_path.empty()) {
-    std::ofstream out(json_path);
-    if (!out) {
-      std::fprintf(stderr, "bench_cavity: cannot write '%s'\n", json_path.c_str());
-      return 1;
-    }
-    out << j.dump(2) << "\n";
-  }
+  if (!args.write(j)) return 1;
   return 0;
 }

@@ -16,6 +16,8 @@
 // Per case: grains, mean candidate contacts, steps, seconds, mean sweeps per step, the
 // fraction of steps that hit the cap, the largest interpenetration, grain-steps per second,
 // threads. A run whose cap-hit fraction exceeds 1 % is not converged and is flagged.
+#include "arguments.hpp"
+
 #include <granular/contact/system.hpp>
 
 #include <nlohmann/json.hpp>
@@ -115,36 +117,12 @@ Result run(const std::string& name, double W, int steps) {
 } // namespace
 
 int main(int argc, char** argv) {
-  std::string json_path;
+  bench::Arguments args("bench_contact");
   bool full = false;
   int steps = 2000;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--json" && a + 1 < argc) {
-      json_path = argv[++a];
-    } else if (arg == "--threads" && a + 1 < argc) {
-      const int t = std::atoi(argv[++a]);
-      if (t < 1) {
-        std::fprintf(stderr, "bench_contact: --threads %s: must be a whole number >= 1\n", argv[a]);
-        return 1;
-      }
-      omp_set_num_threads(t);
-    } else if (arg == "--steps" && a + 1 < argc) {
-      steps = std::atoi(argv[++a]);
-      if (steps < 1) {
-        std::fprintf(stderr, "bench_contact: --steps %s: must be a whole number >= 1\n", argv[a]);
-        return 1;
-      }
-    } else if (arg == "--full") {
-      full = true;
-    } else {
-      std::fprintf(
-          stderr,
-          "bench_contact: unknown argument '%s' (allowed: --json FILE, --threads N, --steps N, --full)\n",
-          arg.c_str());
-      return 1;
-    }
-  }
+  args.option("--steps", steps, 1, 100000000);
+  args.flag("--full", full);
+  if (!args.parse(argc, argv)) return 1;
   std::vector<std::pair<std::string, double>> cases = {{"pile_W30", 30.0}};
   if (full) cases.push_back({"pile_W90", 90.0});
   std::printf("%-9s %7s %9s %6s %8s %8s %9s %10s %14s %7s\n", "case", "grains", "contacts", "steps",
@@ -159,7 +137,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     results.push_back(r);
   }
-  if (!json_path.empty()) {
+  {
     nlohmann::json j;
     j["cases"] = nlohmann::json::array();
     for (const auto& r : results)
@@ -176,12 +154,7 @@ int main(int argc, char** argv) {
                             {"dt", 1e-3},
                             {"preparation_seconds", r.prep_seconds},
                             {"threads", r.threads}});
-    std::ofstream out(json_path);
-    if (!out) {
-      std::fprintf(stderr, "bench_contact: cannot write '%s'\n", json_path.c_str());
-      return 1;
-    }
-    out << j.dump(2) << "\n";
+    if (!args.write(j)) return 1;
   }
   return 0;
 }

@@ -9,6 +9,8 @@
 // case: leaves, cycles, relaxations per level and cycle, wall seconds of the solve (setup excluded: it is the
 // direct factorisation of the root grid, reported apart), the solve's ns per leaf and per leaf and cycle, the
 // max error, threads.
+#include "arguments.hpp"
+
 #include <quadflow/quadflow.hpp>
 
 #include <nlohmann/json.hpp>
@@ -69,36 +71,12 @@ Result run(const std::string& name, int level, int inner, int nrelax) {
 } // namespace
 
 int main(int argc, char** argv) {
-  std::string json_path;
+  bench::Arguments args("bench_poisson");
   bool quick = false;
   int nrelax = 4;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--json" && a + 1 < argc) {
-      json_path = argv[++a];
-    } else if (arg == "--threads" && a + 1 < argc) {
-      const int n = std::atoi(argv[++a]);
-      if (n < 1) {
-        std::fprintf(stderr, "bench_poisson: --threads %s: must be a whole number >= 1\n", argv[a]);
-        return 1;
-      }
-      omp_set_num_threads(n);
-    } else if (arg == "--nrelax" && a + 1 < argc) {
-      nrelax = std::atoi(argv[++a]);
-      if (nrelax < 1 || nrelax > 16) {
-        std::fprintf(stderr, "bench_poisson: --nrelax %s: must be a whole number from 1 to 16\n", argv[a]);
-        return 1;
-      }
-    } else if (arg == "--quick") {
-      quick = true;
-    } else {
-      std::fprintf(
-          stderr,
-          "bench_poisson: unknown argument '%s' (allowed: --json FILE, --threads N, --nrelax N, --quick)\n",
-          arg.c_str());
-      return 1;
-    }
-  }
+  args.option("--nrelax", nrelax, 1, 16);
+  args.flag("--quick", quick);
+  if (!args.parse(argc, argv)) return 1;
   std::vector<Result> results;
   std::printf("%-11s %9s %6s %6s %9s %12s %14s %10s %7s\n", "case", "leaves", "cycles", "nrelax", "seconds",
               "ns/leaf", "ns/leaf/cycle", "max error", "threads");
@@ -115,7 +93,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     results.push_back(r);
   }
-  if (!json_path.empty()) {
+  {
     nlohmann::json j;
     j["cases"] = nlohmann::json::array();
     for (const auto& r : results) {
@@ -131,12 +109,7 @@ int main(int argc, char** argv) {
                             {"max_error", r.max_error},
                             {"threads", r.threads}});
     }
-    std::ofstream out(json_path);
-    if (!out) {
-      std::fprintf(stderr, "bench_poisson: cannot write '%s'\n", json_path.c_str());
-      return 1;
-    }
-    out << j.dump(2) << "\n";
+    if (!args.write(j)) return 1;
   }
   return 0;
 }

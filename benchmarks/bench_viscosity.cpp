@@ -12,6 +12,8 @@
 // the max-norm residual grows as eta / h^2: at eta = 1e6 and h = 1/512 it is near 1.2e-6). Per case: leaves,
 // iterations, cycles, whether it converged, solve seconds, setup seconds (the solver's construction and the
 // Galerkin build), ns per leaf for the solve and per leaf and cycle, max error (smooth cases), threads.
+#include "arguments.hpp"
+
 #include <quadflow/quadflow.hpp>
 
 #include <nlohmann/json.hpp>
@@ -145,28 +147,10 @@ Result contrast(const std::string& name, double eta_in, bool layer, bool galerki
 } // namespace
 
 int main(int argc, char** argv) {
-  std::string json_path;
+  bench::Arguments args("bench_viscosity");
   bool quick = false;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--json" && a + 1 < argc) {
-      json_path = argv[++a];
-    } else if (arg == "--threads" && a + 1 < argc) {
-      const int n = std::atoi(argv[++a]);
-      if (n < 1) {
-        std::fprintf(stderr, "bench_viscosity: --threads %s: must be a whole number >= 1\n", argv[a]);
-        return 1;
-      }
-      omp_set_num_threads(n);
-    } else if (arg == "--quick") {
-      quick = true;
-    } else {
-      std::fprintf(stderr,
-                   "bench_viscosity: unknown argument '%s' (allowed: --json FILE, --threads N, --quick)\n",
-                   arg.c_str());
-      return 1;
-    }
-  }
+  args.flag("--quick", quick);
+  if (!args.parse(argc, argv)) return 1;
   std::vector<std::function<Result()>> cases;
   for (int l = 7; l <= (quick ? 8 : 9); ++l) cases.push_back([l] { return smooth(l); });
   const std::vector<std::pair<std::string, std::pair<double, bool>>> jumps = {{"disk1e2", {1e2, false}},
@@ -193,7 +177,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     results.push_back(r);
   }
-  if (!json_path.empty()) {
+  {
     nlohmann::json j;
     j["cases"] = nlohmann::json::array();
     for (const auto& r : results) {
@@ -212,12 +196,7 @@ int main(int argc, char** argv) {
       c["max_error"] = r.max_error >= 0.0 ? nlohmann::json(r.max_error) : nlohmann::json();
       j["cases"].push_back(c);
     }
-    std::ofstream out(json_path);
-    if (!out) {
-      std::fprintf(stderr, "bench_viscosity: cannot write '%s'\n", json_path.c_str());
-      return 1;
-    }
-    out << j.dump(2) << "\n";
+    if (!args.write(j)) return 1;
   }
   return 0;
 }

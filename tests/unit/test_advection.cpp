@@ -4,6 +4,8 @@
 #include <quadflow/ns/advection.hpp>
 #include <quadflow/tree/iterate.hpp>
 
+#include "refine.hpp"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -16,16 +18,6 @@ namespace {
 
 using qf::Decision;
 constexpr double pi = M_PI;
-
-void refine(qf::Tree& t, int base, int fine, const std::function<bool(double, double)>& where) {
-  for (;;) {
-    const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
-      const int l = t.level(b);
-      return l < base || (where(t.x(b, i), t.y(b, j)) && l < fine) ? Decision::refine : Decision::keep;
-    });
-    if (st.refined == 0) break;
-  }
-}
 
 /// a bump of width 0.2 around (0.5, 0.5), and its periodic images
 double bump(double x, double y) {

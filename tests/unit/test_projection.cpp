@@ -5,6 +5,8 @@
 #include <quadflow/ns/projection.hpp>
 #include <quadflow/tree/iterate.hpp>
 
+#include "refine.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,17 +18,6 @@ namespace {
 using qf::Decision;
 using qf::Side;
 constexpr double pi = M_PI;
-
-/// A level-`base` tree refined to `fine` where `where(x, y)`.
-void refine(qf::Tree& t, int base, int fine, const std::function<bool(double, double)>& where) {
-  for (;;) {
-    const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
-      const int l = t.level(b);
-      return l < base || (where(t.x(b, i), t.y(b, j)) && l < fine) ? Decision::refine : Decision::keep;
-    });
-    if (st.refined == 0) break;
-  }
-}
 
 /// uf on every face of every leaf from the normal component of (U, V) at face centres;
 /// the faces on the sides of the box are walls (0).
