@@ -16,7 +16,6 @@
 
 namespace {
 
-using qf::Decision;
 constexpr double pi = M_PI;
 
 /// a bump of width 0.2 around (0.5, 0.5), and its periodic images

@@ -15,7 +15,6 @@
 
 namespace {
 
-using qf::Decision;
 using qf::Side;
 constexpr double pi = M_PI;
 
