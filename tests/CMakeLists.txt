@@ -20,6 +20,7 @@ qf_unit_test(test_galerkin)
 qf_unit_test(test_projection)
 qf_unit_test(test_advection)
 qf_unit_test(test_cavity)
+qf_unit_test(test_taylor_green)
 # published data the tests compare against
 target_compile_definitions(test_cavity PRIVATE QF_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference")
 qf_unit_test(test_snapshot)
