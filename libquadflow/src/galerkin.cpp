@@ -89,19 +89,16 @@ void GalerkinMG::fold_boundaries(std::int32_t b, double* st) const {
   const auto& topo = t_.topology();
   const int B = t_.block_size(), C = C_;
   const auto P = t_.stride();
-  const bool out_w = topo.neighbour(b, Topo::direction({-1, 0})) == Topo::outside;
-  const bool out_e = topo.neighbour(b, Topo::direction({1, 0})) == Topo::outside;
-  const bool out_s = topo.neighbour(b, Topo::direction({0, -1})) == Topo::outside;
-  const bool out_n = topo.neighbour(b, Topo::direction({0, 1})) == Topo::outside;
-  if (!(out_w || out_e || out_s || out_n)) return;
+  const Sides side = domain_sides(topo, b);
+  if (!(side.w || side.e || side.s || side.n)) return;
   for (int j = 0; j < B; ++j)
     for (int i = 0; i < B; ++i) {
       if (i > 0 && i < B - 1 && j > 0 && j < B - 1) continue;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const int gx = i + dx, gy = j + dy;
-          const bool bx = (gx < 0 && out_w) || (gx >= B && out_e);
-          const bool by = (gy < 0 && out_s) || (gy >= B && out_n);
+          const bool bx = (gx < 0 && side.w) || (gx >= B && side.e);
+          const bool by = (gy < 0 && side.s) || (gy >= B && side.n);
           if (!bx && !by) continue;
           const int mx = bx ? (gx < 0 ? 0 : B - 1) : gx, my = by ? (gy < 0 ? 0 : B - 1) : gy;
           for (int n = 0; n < C; ++n) {
@@ -199,6 +196,19 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
   coarse_->x.resize(n);
 }
 
+bool GalerkinMG::fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i, int& j) const {
+  const auto& topo = t_.topology();
+  const int B = t_.block_size();
+  const int sx = X < 0 ? -1 : X >= 2 * B ? 1 : 0, sy = Y < 0 ? -1 : Y >= 2 * B ? 1 : 0;
+  const std::int32_t owner = (sx || sy) ? topo.neighbour(p, Topo::direction({sx, sy})) : p;
+  if (owner < 0 || topo.is_leaf(owner)) return false;
+  const int fx = X - sx * 2 * B, fy = Y - sy * 2 * B;
+  q = topo.first_child(owner) + (fx >= B ? 1 : 0) + (fy >= B ? 2 : 0);
+  i = fx - (fx >= B ? B : 0);
+  j = fy - (fy >= B ? B : 0);
+  return true;
+}
+
 // The Galerkin stencils of refined block p (tree level k) from the level-(k + 1) stencils:
 // A_p = R A P with P bilinear and R = P^T / 4, row by row. Row I of R gathers the fine
 // cells X = 2I - 1 .. 2I + 2 (those that exist: p's children and its refined neighbours'),
@@ -215,13 +225,9 @@ void GalerkinMG::galerkin(std::int32_t p) {
       double* acc = out + std::size_t(I + J * B) * C * C * 25;
       for (int Y = 2 * J - 1; Y <= 2 * J + 2; ++Y)
         for (int X = 2 * I - 1; X <= 2 * I + 2; ++X) {
-          // the fine cell (X, Y): in p's children, or in a refined neighbour's
-          const int sx = X < 0 ? -1 : X >= 2 * B ? 1 : 0, sy = Y < 0 ? -1 : Y >= 2 * B ? 1 : 0;
-          const std::int32_t owner = (sx || sy) ? topo.neighbour(p, Topo::direction({sx, sy})) : p;
-          if (owner < 0 || topo.is_leaf(owner)) continue;
-          const int fx = X - sx * 2 * B, fy = Y - sy * 2 * B;
-          const std::int32_t q = topo.first_child(owner) + (fx >= B ? 1 : 0) + (fy >= B ? 2 : 0);
-          const int i = fx - (fx >= B ? B : 0), j = fy - (fy >= B ? B : 0);
+          std::int32_t q;
+          int i, j;
+          if (!fine_cell(p, X, Y, q, i, j)) continue;
           const int R = radius(q), D = 2 * R + 1;
           const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
           for (int m = 0; m < C; ++m) {
@@ -252,11 +258,11 @@ void GalerkinMG::relax(int k, bool reverse) {
   relax_blocks(nullptr, topo.level_begin(k), topo.level_begin(k + 1) - topo.level_begin(k), reverse);
 }
 
-void GalerkinMG::relax_cut(int k, bool reverse, bool refined_only) {
+void GalerkinMG::relax_cut(int k, bool refined_only) {
   const auto& plan = t_.cut_plan(k);
   for (const auto f : e_) t_.fill_ghosts(f, plan, Halo{2, true});
   const auto& blocks = refined_only ? cut_refined_[static_cast<std::size_t>(k)] : plan.leaves;
-  relax_blocks(blocks.data(), 0, static_cast<std::int64_t>(blocks.size()), reverse);
+  relax_blocks(blocks.data(), 0, static_cast<std::int64_t>(blocks.size()), false);
 }
 
 namespace {
@@ -386,12 +392,9 @@ void GalerkinMG::restrict_to(int k) {
           double sum = 0.0;
           for (int Y = 2 * J - 1; Y <= 2 * J + 2; ++Y)
             for (int X = 2 * I - 1; X <= 2 * I + 2; ++X) {
-              const int sx = X < 0 ? -1 : X >= 2 * B ? 1 : 0, sy = Y < 0 ? -1 : Y >= 2 * B ? 1 : 0;
-              const std::int32_t owner = (sx || sy) ? topo.neighbour(p, Topo::direction({sx, sy})) : p;
-              if (owner < 0 || topo.is_leaf(owner)) continue;
-              const int fx = X - sx * 2 * B, fy = Y - sy * 2 * B;
-              const std::int32_t q = topo.first_child(owner) + (fx >= B ? 1 : 0) + (fy >= B ? 2 : 0);
-              const int i = fx - (fx >= B ? B : 0), j = fy - (fy >= B ? B : 0);
+              std::int32_t q;
+              int i, j;
+              if (!fine_cell(p, X, Y, q, i, j)) continue;
               sum += restriction_weight(X, Y, I, J, B, P, side, fold) * t_.cells(w_[m], q)[i + j * P];
             }
           if (leaf)

@@ -60,12 +60,7 @@ void NavierStokes::refresh() {
   else
     projection_->refresh();
   if (!viscosity_) viscosity_ = std::make_unique<Viscosity>(t_, u, rhs_, eta, lambda_);
-  // the face velocity of the initial u (its boundary faces from u's conditions)
-  const double keep_ax = params_.ax, keep_ay = params_.ay;
-  params_.ax = params_.ay = 0.0;
-  face_velocity();
-  params_.ax = keep_ax;
-  params_.ay = keep_ay;
+  face_velocity(0.0); // the face velocity of u as it is (its boundary faces from u's conditions)
 }
 
 // alpha = 1 / rho on the faces: the mean of the two cells' 1 / rho (a ghost's across a
@@ -88,13 +83,13 @@ void NavierStokes::set_alpha() {
 
 // uf = the mean of the two cells' normal velocity (beyond a side the ghost's, so the face
 // takes the boundary condition's value), plus dt a on the faces inside the domain
-void NavierStokes::face_velocity() {
+void NavierStokes::face_velocity(double dt) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   t_.fill_ghosts(u.x, Halo{1, false});
   t_.fill_ghosts(u.y, Halo{1, false});
   const auto& topo = t_.topology();
-  const double kx = dt_ * params_.ax, ky = dt_ * params_.ay;
+  const double kx = dt * params_.ax, ky = dt * params_.ay;
   for_each_leaf(t_, [&](std::int32_t b) {
     const double* ux = t_.cells(u.x, b);
     const double* uy = t_.cells(u.y, b);
@@ -202,7 +197,7 @@ StepStats NavierStokes::step() {
     set_alpha();
     projection_->refresh();
   }
-  face_velocity();
+  face_velocity(dt_);
   st.pressure = projection_->project(dt_, params_.pressure, u);
   const FaceVector flux = projection_->gradient();
   for_each_leaf(t_, [&](std::int32_t b) {

@@ -260,12 +260,12 @@ MGStats Poisson::solve_cg(const MGParams& params) {
   });
 }
 
-// The level-k equation of every cell of block b, in lexicographic order or its reverse:
+// The level-k equation of every cell of block b, in lexicographic order:
 // op(c, off, diag) with the equation off - diag e_c = h^2 r_c (times h^2: div(alpha grad e)
 // + lambda e = r), the neighbours' e as they are when c is reached (Gauss-Seidel reads the
 // updated ones). Next to a jump the face's ghost is jump_ghost(inner, next, coarse), its
 // weight 2/3 on e_c moved to the diagonal.
-template <bool reverse, class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op&& op) const {
+template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op&& op) const {
   const double* e = t_.cells(f, b);
   const int B = t_.block_size();
   const auto P = t_.stride();
@@ -279,9 +279,9 @@ template <bool reverse, class Op> void Poisson::for_each_equation(std::int32_t b
   const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
   const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
   if (!(jw || je || js || jn)) {
-    for (int jj = 0; jj < B; ++jj)
-      for (int ii = 0; ii < B; ++ii) {
-        const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * P;
         const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
         const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
         op(c, aw * e[c - 1] + ae * e[c + 1] + as * e[c - P] + an * e[c + P],
@@ -292,9 +292,9 @@ template <bool reverse, class Op> void Poisson::for_each_equation(std::int32_t b
   const auto& key = topo.key(b);
   const double* cp = t_.cells(f, topo.parent(b));
   const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
-  for (int jj = 0; jj < B; ++jj)
-    for (int ii = 0; ii < B; ++ii) {
-      const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      const int c = i + j * P;
       double off = 0.0, diag = -(helmholtz ? lam[c] * h2 : 0.0);
       auto face = [&](double alpha, bool jump, double neighbour, double next, const double* coarse,
                       std::ptrdiff_t step, int sign) {
@@ -317,12 +317,12 @@ template <bool reverse, class Op> void Poisson::for_each_equation(std::int32_t b
     }
 }
 
-void Poisson::relax(int k, bool reverse) {
+void Poisson::relax(int k) {
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the 5-point formula here
   if (galerkin_mode_)
-    galerkin_->relax_cut(k, reverse, true);
+    galerkin_->relax_cut(k, true);
   else
     t_.fill_ghosts(e_, plan, five_point);
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
@@ -334,10 +334,7 @@ void Poisson::relax(int k, bool reverse) {
     const double* r = t_.cells(r_, b);
     const double h2 = t_.h(b) * t_.h(b);
     const auto update = [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; };
-    if (reverse)
-      for_each_equation<true>(b, e_, update);
-    else
-      for_each_equation<false>(b, e_, update);
+    for_each_equation(b, e_, update);
   }
 }
 
@@ -353,8 +350,7 @@ void Poisson::apply_level(int k, Scalar in, Scalar out) {
     const double* e = t_.cells(in, b);
     double* o = t_.cells(out, b);
     const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
-    for_each_equation<false>(b, in,
-                             [&](int c, double off, double diag) { o[c] = (off - diag * e[c]) * inv_h2; });
+    for_each_equation(b, in, [&](int c, double off, double diag) { o[c] = (off - diag * e[c]) * inv_h2; });
   }
 }
 

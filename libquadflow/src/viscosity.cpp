@@ -212,7 +212,7 @@ void Viscosity::restrict_residual() {
   t_.restrict_all(r_.y);
 }
 
-void Viscosity::relax(int k, bool reverse) {
+void Viscosity::relax(int k) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
@@ -221,7 +221,7 @@ void Viscosity::relax(int k, bool reverse) {
   // on the equations here (their stencils are the same operator, read from 3 coefficients
   // per cell instead of 36)
   if (galerkin_mode_) {
-    galerkin_->relax_cut(k, reverse, true);
+    galerkin_->relax_cut(k, true);
   } else {
     t_.fill_ghosts(e_.x, plan, stencil_halo);
     t_.fill_ghosts(e_.y, plan, stencil_halo);
@@ -248,19 +248,13 @@ void Viscosity::relax(int k, bool reverse) {
       y_equation(u, v, coef, i, j, P, off, diag);
       v[c] = (off - h2 * rv[c]) / (diag - shift);
     };
-    // forward: cell by cell, u then v; reverse (the adjoint sweep): the cells backwards, v
-    // then u
-    for (int jj = 0; jj < B; ++jj)
-      for (int ii = 0; ii < B; ++ii) {
-        const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj, c = i + j * P;
+    // cell by cell, u then v
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * static_cast<int>(P);
         const double shift = helmholtz ? lam[c] * h2 : 0.0;
-        if (reverse) {
-          update_v(i, j, c, shift);
-          update_u(i, j, c, shift);
-        } else {
-          update_u(i, j, c, shift);
-          update_v(i, j, c, shift);
-        }
+        update_u(i, j, c, shift);
+        update_v(i, j, c, shift);
       }
   }
 }

@@ -99,7 +99,7 @@ public:
   Scalar p, rho, eta;
 
 private:
-  void face_velocity();
+  void face_velocity(double dt);
   void set_alpha();
   bool changed(Scalar f, Array& seen);
 

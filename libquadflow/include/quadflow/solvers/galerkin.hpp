@@ -68,7 +68,7 @@ public:
   /// with the cut's ghosts; only its refined blocks with `refined_only`, the caller relaxing
   /// the leaves on its own formula with the ghosts filled here), and the exact solve of
   /// level 0 (f into e).
-  void relax_cut(int k, bool reverse, bool refined_only = false);
+  void relax_cut(int k, bool refined_only = false);
   void solve_level0();
   /// the leaf blocks of the cut at level k
   const std::vector<std::int32_t>& leaves_of_cut(int k) const {
@@ -85,6 +85,9 @@ private:
   const double* stencil(std::int32_t b) const { return coef_.data() + offset_[static_cast<std::size_t>(b)]; }
   void fold_boundaries(std::int32_t b, double* st) const;
   void galerkin(std::int32_t p);
+  /// the level-(k + 1) cell at fine coordinates (X, Y) of refined-or-not block p's area (its
+  /// children's, or a refined neighbour's when beyond p): false where there is none
+  bool fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i, int& j) const;
   void relax(int k, bool reverse);
   void relax_blocks(const std::int32_t* list, std::int32_t first, std::int64_t count, bool reverse);
   void residual(int k);

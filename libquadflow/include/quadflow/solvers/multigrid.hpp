@@ -15,8 +15,7 @@
 //   void restrict_residual();          residual to every level
 //   void coarse_solve();               exact correction on level 0
 //   void prolong_correction(int k);    level-k correction from level k - 1
-//   void relax(int k, bool reverse);   one relaxation of the level-k correction (reverse:
-//                                      the cells in the opposite order, the adjoint sweep)
+//   void relax(int k);                 one relaxation of the level-k correction
 //   void apply_correction();           solution += leaves' correction
 // Solvers return statistics and never print; the caller logs and decides what a solve that
 // reached its cap means.
@@ -56,7 +55,7 @@ template <class Problem> void mg_cycle(Problem& p, const MGParams& params, MGSta
   p.coarse_solve();
   for (int k = 1; k <= p.depth(); ++k) {
     p.prolong_correction(k);
-    for (int n = 0; n < params.nrelax; ++n) p.relax(k, false);
+    for (int n = 0; n < params.nrelax; ++n) p.relax(k);
     st.relaxations += params.nrelax;
   }
   ++st.cycles;

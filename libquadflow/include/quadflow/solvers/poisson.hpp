@@ -84,7 +84,7 @@ public:
   void restrict_residual();
   void coarse_solve();
   void prolong_correction(int k);
-  void relax(int k, bool reverse);
+  void relax(int k);
   void apply_correction();
 
 private:
@@ -96,7 +96,7 @@ private:
   void use_galerkin(bool on);
   /// out = the level-k operator (what relax solves) on in
   void apply_level(int k, Scalar in, Scalar out);
-  template <bool reverse, class Op> void for_each_equation(std::int32_t b, Scalar f, Op&& op) const;
+  template <class Op> void for_each_equation(std::int32_t b, Scalar f, Op&& op) const;
   double residual_of(Scalar a, Scalar b, Scalar r);
 
   Tree& t_;

@@ -19,15 +19,13 @@
 // across a resolution jump a ghost takes the coarse cell's viscosity.
 //
 // Relaxation is coupled Gauss-Seidel: each cell's u is updated from the x-equation with the
-// current v around it, then its v from the y-equation (the reverse sweep: v then u, the
-// cells backwards), so the cross terms are implicit in the solve (never lagged from an old
-// time level). The coarsest level, the root blocks' grid, is solved directly: its operator,
-// cross terms and boundary conditions included, is assembled by probing the level's
-// stencil with coloured unit vectors (solvers/coarse.hpp) and factorised. Coarse levels:
-// eta and lambda volume-averaged (rediscretised), or with params.galerkin the Galerkin
-// products of solvers/galerkin.hpp, which viscosity contrasts of 1e4 to 1e6 need. At
-// resolution jumps the ghosts are the tree's bilinear prolongations (conservative, second
-// order overall; Poisson's quadratic jump ghost is not applied to the vector yet).
+// current v around it, then its v from the y-equation, so the cross terms are implicit in the solve (never
+// lagged from an old time level). The coarsest level, the root blocks' grid, is solved directly: its
+// operator, cross terms and boundary conditions included, is assembled by probing the level's stencil with
+// coloured unit vectors (solvers/coarse.hpp) and factorised. Coarse levels: eta and lambda volume-averaged
+// (rediscretised), or with params.galerkin the Galerkin products of solvers/galerkin.hpp, which viscosity
+// contrasts of 1e4 to 1e6 need. At resolution jumps the ghosts are the tree's bilinear prolongations
+// (conservative, second order overall; Poisson's quadratic jump ghost is not applied to the vector yet).
 #pragma once
 
 #include "quadflow/solvers/coarse.hpp"
@@ -73,7 +71,7 @@ public:
   void restrict_residual();
   void coarse_solve();
   void prolong_correction(int k);
-  void relax(int k, bool reverse);
+  void relax(int k);
   void apply_correction();
 
 private:
