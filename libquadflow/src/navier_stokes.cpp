@@ -25,6 +25,7 @@ NavierStokes::NavierStokes(Tree& tree, NSParams params) : t_(tree), params_(para
   rho = t_.add_scalar(t_.unused_name("rho"));
   eta = t_.add_scalar(t_.unused_name("eta"));
   alpha_ = t_.add_face_vector(t_.unused_name("alpha"));
+  accel_ = t_.add_face_vector(t_.unused_name("u.acceleration"));
   rhs_ = t_.add_vector(t_.unused_name("u.rhs"));
   lambda_ = t_.add_scalar(t_.unused_name("u.lambda"));
   for (const auto f : {u.x, u.y, g.x, g.y, p, eta}) std::fill(t_.data(f).begin(), t_.data(f).end(), 0.0);
@@ -55,6 +56,7 @@ void NavierStokes::refresh() {
   lambda_seen_.clear();
   changed(rho, rho_seen_);
   set_alpha();
+  set_acceleration();
   if (!projection_)
     projection_ = std::make_unique<Projection>(t_, uf, p, alpha_);
   else
@@ -81,34 +83,60 @@ void NavierStokes::set_alpha() {
   t_.sync_faces(alpha_);
 }
 
+// The body acceleration on the faces: a on every face inside the domain and on the parts
+// of boundary faces where p is prescribed (open boundaries: the fluid there is pushed by a
+// and held by the prescribed pressure, as inside), 0 where uf is prescribed (walls: the
+// homogeneous Neumann condition of p then balances a at rest, Basilisk's neumann_pressure
+// without the division).
+void NavierStokes::set_acceleration() {
+  const int B = t_.block_size();
+  const auto& topo = t_.topology();
+  for_each_leaf(t_, [&](std::int32_t b) {
+    double* fx = t_.face_x(accel_, b);
+    double* fy = t_.face_y(accel_, b);
+    for (int f = 0; f < (B + 1) * B; ++f) {
+      fx[f] = params_.ax;
+      fy[f] = params_.ay;
+    }
+    const double h = t_.h(b);
+    const auto open = [&](Side s, double t0) { return t_.bc(p, s).fraction(t0, t0 + h, BCType::dirichlet); };
+    const auto out = [&](int dx, int dy) {
+      return topo.neighbour(b, Tree::Topo::direction({dx, dy})) == Tree::Topo::outside;
+    };
+    for (int j = 0; j < B; ++j) {
+      const double y0 = t_.y(b, j) - 0.5 * h;
+      if (out(-1, 0)) fx[j * (B + 1)] = params_.ax * open(Side::left, y0);
+      if (out(1, 0)) fx[B + j * (B + 1)] = params_.ax * open(Side::right, y0);
+    }
+    for (int i = 0; i < B; ++i) {
+      const double x0 = t_.x(b, i) - 0.5 * h;
+      if (out(0, -1)) fy[i] = params_.ay * open(Side::bottom, x0);
+      if (out(0, 1)) fy[i + B * B] = params_.ay * open(Side::top, x0);
+    }
+  });
+  t_.sync_faces(accel_);
+}
+
 // uf = the mean of the two cells' normal velocity (beyond a side the ghost's, so the face
-// takes the boundary condition's value), plus dt a on the faces inside the domain
+// takes the boundary condition's value), plus dt a on the faces
 void NavierStokes::face_velocity(double dt) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   t_.fill_ghosts(u.x, Halo{1, false});
   t_.fill_ghosts(u.y, Halo{1, false});
-  const auto& topo = t_.topology();
-  const double kx = dt * params_.ax, ky = dt * params_.ay;
   for_each_leaf(t_, [&](std::int32_t b) {
     const double* ux = t_.cells(u.x, b);
     const double* uy = t_.cells(u.y, b);
+    const double* ax = t_.face_x(accel_, b);
+    const double* ay = t_.face_y(accel_, b);
     double* fx = t_.face_x(uf, b);
     double* fy = t_.face_y(uf, b);
-    const bool out_w = topo.neighbour(b, Tree::Topo::direction({-1, 0})) == Tree::Topo::outside;
-    const bool out_e = topo.neighbour(b, Tree::Topo::direction({1, 0})) == Tree::Topo::outside;
-    const bool out_s = topo.neighbour(b, Tree::Topo::direction({0, -1})) == Tree::Topo::outside;
-    const bool out_n = topo.neighbour(b, Tree::Topo::direction({0, 1})) == Tree::Topo::outside;
     for (int j = 0; j < B; ++j)
-      for (int i = 0; i <= B; ++i) {
-        const bool side = (i == 0 && out_w) || (i == B && out_e);
-        fx[i + j * (B + 1)] = 0.5 * (ux[i - 1 + j * P] + ux[i + j * P]) + (side ? 0.0 : kx);
-      }
+      for (int i = 0; i <= B; ++i)
+        fx[i + j * (B + 1)] = 0.5 * (ux[i - 1 + j * P] + ux[i + j * P]) + dt * ax[i + j * (B + 1)];
     for (int j = 0; j <= B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const bool side = (j == 0 && out_s) || (j == B && out_n);
-        fy[i + j * B] = 0.5 * (uy[i + (j - 1) * P] + uy[i + j * P]) + (side ? 0.0 : ky);
-      }
+      for (int i = 0; i < B; ++i)
+        fy[i + j * B] = 0.5 * (uy[i + (j - 1) * P] + uy[i + j * P]) + dt * ay[i + j * B];
   });
   t_.sync_faces(uf);
 }
@@ -199,16 +227,26 @@ StepStats NavierStokes::step() {
   }
   face_velocity(dt_);
   st.pressure = projection_->project(dt_, params_.pressure, u);
+  // g = the cell mean of a - alpha grad p on the faces; the projection took dt alpha grad p
+  // off u already, the acceleration is added here
   const FaceVector flux = projection_->gradient();
   for_each_leaf(t_, [&](std::int32_t b) {
     const double* gx = t_.face_x(flux, b);
     const double* gy = t_.face_y(flux, b);
+    const double* ax = t_.face_x(accel_, b);
+    const double* ay = t_.face_y(accel_, b);
     double* cx = t_.cells(g.x, b);
     double* cy = t_.cells(g.y, b);
+    double* vx = t_.cells(u.x, b);
+    double* vy = t_.cells(u.y, b);
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i) {
-        cx[i + j * P] = -0.5 * (gx[i + j * (B + 1)] + gx[i + 1 + j * (B + 1)]);
-        cy[i + j * P] = -0.5 * (gy[i + j * B] + gy[i + (j + 1) * B]);
+        const int w = i + j * (B + 1), s = i + j * B, c = i + j * static_cast<int>(P);
+        const double mean_ax = 0.5 * (ax[w] + ax[w + 1]), mean_ay = 0.5 * (ay[s] + ay[s + B]);
+        cx[c] = mean_ax - 0.5 * (gx[w] + gx[w + 1]);
+        cy[c] = mean_ay - 0.5 * (gy[s] + gy[s + B]);
+        vx[c] += dt_ * mean_ax;
+        vy[c] += dt_ * mean_ay;
       }
   });
   run(Stage::projection);

@@ -109,6 +109,14 @@ public:
     return sum / (t1 - t0);
   }
 
+  /// The fraction of [t0, t1] that pieces of this type cover.
+  double fraction(double t0, double t1, BCType type) const {
+    double covered = 0.0;
+    for (const auto& p : pieces_)
+      if (p.bc.type == type) covered += std::max(0.0, std::min(p.end, t1) - std::max(p.begin, t0));
+    return covered / (t1 - t0);
+  }
+
 private:
   static constexpr double inf() { return std::numeric_limits<double>::infinity(); }
   std::vector<Piece> pieces_;

@@ -13,12 +13,14 @@
 //               (Bell-Colella-Glaz, conservative, ns/advection.hpp);
 //   viscosity   if eta is not zero: backward Euler, implicit with its cross terms,
 //               div(2 eta D(u*)) - rho u* / dt = -rho (u + dt g) / dt, then u* - dt g
-//               (g = -grad p / rho of the last step, so that the viscous solve sees the
-//               whole momentum balance); Galerkin BiCGStab (solvers/viscosity.hpp);
+//               (g = a - grad p / rho of the last step, so that the viscous solve sees
+//               the whole momentum balance); Galerkin BiCGStab (solvers/viscosity.hpp);
 //               L-stable, so stiff (high-eta) modes are damped, not left oscillating;
 //   projection  uf = the face mean of u (the boundary faces from u's conditions) + dt a on
-//               the faces, projected with alpha = 1 / rho (ns/projection.hpp); u corrected
-//               by the cell mean of dt alpha grad p, and g kept;
+//               the faces (not on walls: on the boundary faces where p is prescribed),
+//               projected with alpha = 1 / rho (ns/projection.hpp); u corrected by dt g,
+//               g = the cell mean of a - alpha grad p on the faces (Basilisk's
+//               centered_gradient), so that a fluid at rest stays at rest;
 //   adapt, output, end_of_step   hooks only.
 // The pressure p is the full pressure (its conditions are the caller's: Neumann at walls,
 // Dirichlet at open boundaries). Each solve's statistics are kept in the step's StepStats;
@@ -93,6 +95,8 @@ public:
   const NSParams& params() const { return params_; }
   double time() const { return t_now_; }
   long steps() const { return steps_; }
+  /// the step being made (inside hooks), or the last one made
+  double dt() const { return dt_; }
 
   Vector u, g;
   FaceVector uf;
@@ -101,12 +105,13 @@ public:
 private:
   void face_velocity(double dt);
   void set_alpha();
+  void set_acceleration();
   bool changed(Scalar f, Array& seen);
 
   Tree& t_;
   NSParams params_;
   std::array<std::vector<std::pair<std::string, Hook>>, static_cast<std::size_t>(Stage::count)> hooks_;
-  FaceVector alpha_;
+  FaceVector alpha_, accel_;
   Vector rhs_;
   Scalar lambda_;
   std::unique_ptr<Advection> advection_;
