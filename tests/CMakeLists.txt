@@ -5,9 +5,11 @@ function(qf_unit_test name)
   add_executable(${name} unit/${name}.cpp)
   target_link_libraries(${name} PRIVATE quadflow::quadflow GTest::gtest GTest::gtest_main
                                         $<BUILD_INTERFACE:quadflow_build_options>)
-  # ctest runs two test programs at once on two cores: OpenMP threads that spin at
-  # barriers would then wait for a core the other program holds, so they sleep instead
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit ENVIRONMENT OMP_WAIT_POLICY=passive)
+  # ctest runs two test programs at once on two cores: one thread each (a second thread
+  # would wait at every barrier for the core the other program holds: a 12-s test took
+  # 53 s so). The tests of thread independence set their thread counts themselves.
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit ENVIRONMENT
+                       "OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
 endfunction()
 
 qf_unit_test(test_key)
@@ -21,6 +23,8 @@ qf_unit_test(test_projection)
 qf_unit_test(test_advection)
 qf_unit_test(test_cavity)
 qf_unit_test(test_taylor_green)
+qf_unit_test(test_open_boundary)
+qf_unit_test(test_wavelet)
 # published data the tests compare against
 target_compile_definitions(test_cavity PRIVATE QF_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference")
 qf_unit_test(test_snapshot)

@@ -76,9 +76,9 @@ void NavierStokes::set_alpha() {
     double* ax = t_.face_x(alpha_, b);
     double* ay = t_.face_y(alpha_, b);
     for (int j = 0; j < B; ++j)
-      for (int i = 0; i <= B; ++i) ax[i + j * (B + 1)] = 0.5 * (1.0 / r[i - 1 + j * P] + 1.0 / r[i + j * P]);
+      for (int i = 0; i <= B; ++i) ax[i + j * (B + 1)] = 2.0 / (r[i - 1 + j * P] + r[i + j * P]);
     for (int j = 0; j <= B; ++j)
-      for (int i = 0; i < B; ++i) ay[i + j * B] = 0.5 * (1.0 / r[i + (j - 1) * P] + 1.0 / r[i + j * P]);
+      for (int i = 0; i < B; ++i) ay[i + j * B] = 2.0 / (r[i + (j - 1) * P] + r[i + j * P]);
   });
   t_.sync_faces(alpha_);
 }

@@ -4,7 +4,8 @@ function(qf_contact_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE quadflow::granular GTest::gtest GTest::gtest_main
                                         $<BUILD_INTERFACE:quadflow_build_options>)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit ENVIRONMENT OMP_WAIT_POLICY=passive)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit ENVIRONMENT
+                       "OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
 endfunction()
 
 qf_contact_test(test_contact_impacts)

@@ -3,6 +3,7 @@
 
 #include "quadflow/version.hpp"
 
+#include "quadflow/adapt/wavelet.hpp"
 #include "quadflow/bc/boundary.hpp"
 #include "quadflow/field/intergrid.hpp"
 #include "quadflow/io/snapshot.hpp"
