@@ -6,12 +6,16 @@
 // psi_min = -0.1034 (Ghia, Ghia & Shin 1982); the centreline velocities are tabulated there
 // (tests/reference/ghia1982-*.csv).
 //
-//   build/examples/cavity --re RE --level N --out DIR
-//
-// writes DIR/u_centerline.csv (y,u on x = 0.5), DIR/v_centerline.csv (x,v on y = 0.5) and
-// DIR/summary.json (psi_min, psi_min_x, psi_min_y, steps, seconds, leaves, re, level,
-// steady). Bad input: one line naming the parameter, exit code 1, nothing written. A run
-// that fails (NaN, solves that keep failing): a message and exit code 2.
+//   build/examples/cavity --re RE --level N --out DIR                 uniform, 2^N across
+//   build/examples/cavity --re RE --maxlevel N --tolerance TOL [--minlevel M] --out DIR
+//                                                                      adaptive
+// The adaptive run refines by the wavelet criterion on u (tolerance TOL on the interpolation
+// error of each component, quadflow/adapt/wavelet.hpp) between levels M (default 4) and N,
+// every 5 steps.
+// Writes DIR/u_centerline.csv (y,u on x = 0.5), DIR/v_centerline.csv (x,v on y = 0.5) and
+// DIR/summary.json (psi_min, psi_min_x, psi_min_y, steps, seconds, leaves (at the end),
+// mean_leaves (over the steps), re, level, tolerance, steady). Bad input: one line naming the parameter, exit
+// code 1, nothing written. A run that fails (NaN, solves that keep failing): a message and exit code 2.
 #include "cavity_case.hpp"
 
 #include <nlohmann/json.hpp>
@@ -35,6 +39,7 @@ bool number(const char* text, double& out) {
 int main(int argc, char** argv) {
   cavity::Settings s;
   std::string out;
+  bool uniform = false, maxlevel = false;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const bool has_value = a + 1 < argc;
@@ -45,19 +50,46 @@ int main(int argc, char** argv) {
         return 1;
       }
       s.re = v;
-    } else if (arg == "--level" && has_value) {
+    } else if ((arg == "--level" || arg == "--maxlevel" || arg == "--minlevel") && has_value) {
       if (!number(argv[++a], v) || v != std::floor(v) || v < 3 || v > 11) {
-        std::fprintf(stderr, "cavity: --level %s: must be a whole number from 3 to 11\n", argv[a]);
+        std::fprintf(stderr, "cavity: %s %s: must be a whole number from 3 to 11\n", arg.c_str(), argv[a]);
         return 1;
       }
-      s.level = static_cast<int>(v);
+      if (arg == "--minlevel")
+        s.min_level = static_cast<int>(v);
+      else
+        s.level = static_cast<int>(v);
+      (arg == "--level" ? uniform : maxlevel) = true;
+    } else if (arg == "--tolerance" && has_value) {
+      if (!number(argv[++a], v) || v <= 0.0 || v >= 1.0) {
+        std::fprintf(stderr, "cavity: --tolerance %s: must be a number in (0, 1)\n", argv[a]);
+        return 1;
+      }
+      s.tolerance = v;
     } else if (arg == "--out" && has_value) {
       out = argv[++a];
     } else {
-      std::fprintf(stderr, "cavity: unknown argument '%s' (allowed: --re RE, --level N, --out DIR)\n",
-                   arg.c_str());
+      std::fprintf(
+          stderr,
+          "cavity: unknown argument '%s' (allowed: --re RE, --level N | --maxlevel N --tolerance TOL "
+          "[--minlevel M], --out DIR)\n",
+          arg.c_str());
       return 1;
     }
+  }
+  if (uniform && (maxlevel || s.tolerance > 0.0)) {
+    std::fprintf(
+        stderr,
+        "cavity: --level N is the uniform run; --maxlevel and --tolerance the adaptive one: not both\n");
+    return 1;
+  }
+  if (maxlevel != (s.tolerance > 0.0)) {
+    std::fprintf(stderr, "cavity: the adaptive run needs both --maxlevel N and --tolerance TOL\n");
+    return 1;
+  }
+  if (maxlevel && s.min_level > s.level) {
+    std::fprintf(stderr, "cavity: --minlevel %d: must not exceed --maxlevel %d\n", s.min_level, s.level);
+    return 1;
   }
   if (out.empty()) {
     std::fprintf(stderr, "cavity: --out DIR is required\n");
@@ -75,9 +107,7 @@ int main(int argc, char** argv) {
   const auto r = cavity::run(s);
   std::fprintf(stderr, "\n");
   if (r.failed) {
-    std::fprintf(stderr,
-                 "cavity: the run failed at step %ld (t = %.3f): NaN or repeated unconverged solves\n",
-                 r.steps, r.t);
+    std::fprintf(stderr, "cavity: the run failed, nothing written: %s\n", r.failure.c_str());
     return 2;
   }
   auto write_line = [&](const std::string& name, const char* header, const auto& line) {
@@ -86,9 +116,10 @@ int main(int argc, char** argv) {
     for (const auto& [pos, value] : line) f << pos << "," << value << "\n";
     return static_cast<bool>(f);
   };
-  nlohmann::json summary = {{"re", s.re},           {"level", s.level},         {"steady", r.steady},
-                            {"psi_min", r.psi_min}, {"psi_min_x", r.psi_min_x}, {"psi_min_y", r.psi_min_y},
-                            {"steps", r.steps},     {"seconds", r.seconds},     {"leaves", r.leaves}};
+  nlohmann::json summary = {
+      {"re", s.re},           {"level", s.level},         {"tolerance", s.tolerance},    {"steady", r.steady},
+      {"psi_min", r.psi_min}, {"psi_min_x", r.psi_min_x}, {"psi_min_y", r.psi_min_y},    {"steps", r.steps},
+      {"seconds", r.seconds}, {"leaves", r.leaves},       {"mean_leaves", r.mean_leaves}};
   std::ofstream f(out + "/summary.json");
   f << summary.dump(2) << "\n";
   if (!f || !write_line("u_centerline.csv", "y,u", r.u_line) ||
@@ -96,8 +127,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cavity: cannot write into %s\n", out.c_str());
     return 2;
   }
-  std::printf("Re %g, %d^2: %s after %ld steps (t = %.2f, %.1f s); psi_min %.6f at (%.4f, %.4f)\n", s.re,
-              1 << s.level, r.steady ? "steady" : "not steady", r.steps, r.t, r.seconds, r.psi_min,
-              r.psi_min_x, r.psi_min_y);
+  std::printf("Re %g, %s%d^2: %s after %ld steps (t = %.2f, %.1f s, %.0f leaves on average); psi_min %.6f at "
+              "(%.4f, %.4f)\n",
+              s.re, maxlevel ? "adaptive to " : "", 1 << s.level, r.steady ? "steady" : "not steady", r.steps,
+              r.t, r.seconds, r.mean_leaves, r.psi_min, r.psi_min_x, r.psi_min_y);
   return r.steady ? 0 : 2;
 }

@@ -18,17 +18,22 @@ namespace cavity {
 
 struct Settings {
   double re = 100.0;
-  int level = 7;        ///< 2^level cells across
-  double steady = 1e-5; ///< steady when the largest change of u per unit time is below this
+  int level = 7;          ///< 2^level cells across (the finest level when adaptive)
+  double tolerance = 0.0; ///< > 0: adaptive, by the wavelet criterion on u with this tolerance
+  int min_level = 4;      ///< the coarsest level when adaptive
+  int adapt_every = 5;    ///< steps between adaptations
+  double steady = 1e-5;   ///< steady when the largest change of u per unit time is below this
   long max_steps = 200000;
   std::function<void(long, double, double)> progress; ///< (step, t, change), every 200 steps
 };
 
 struct Result {
   bool steady = false, failed = false; ///< failed: a NaN, or solves that kept failing
+  std::string failure;                 ///< what failed
   long steps = 0;
   double t = 0.0, seconds = 0.0;
-  std::int64_t leaves = 0;
+  std::int64_t leaves = 0;  ///< leaf cells at the end
+  double mean_leaves = 0.0; ///< leaf cells, the mean over the steps
   double psi_min = 0.0, psi_min_x = 0.0, psi_min_y = 0.0;
   std::vector<std::pair<double, double>> u_line, v_line; ///< (y, u) on x = 1/2, (x, v) on y = 1/2
 };
@@ -54,10 +59,12 @@ inline std::vector<std::pair<double, double>> centreline(qf::Tree& t, qf::Scalar
 
 inline Result run(const Settings& s) {
   const auto start = std::chrono::steady_clock::now();
+  const bool adaptive = s.tolerance > 0.0;
+  const int start_level = adaptive ? std::min(s.min_level, s.level) : s.level;
   qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {8, s.level});
   for (;;) {
     const auto st = t.adapt_cells([&](std::int32_t b, int, int) {
-      return t.level(b) < s.level ? qf::Decision::refine : qf::Decision::keep;
+      return t.level(b) < start_level ? qf::Decision::refine : qf::Decision::keep;
     });
     if (st.refined == 0) break;
   }
@@ -74,23 +81,42 @@ inline Result run(const Settings& s) {
     t.set_bc(ns.p, side, qf::neumann(0.0));
   }
   std::fill(t.data(ns.eta).begin(), t.data(ns.eta).end(), 1.0 / s.re);
+  // adaptive: the wavelet criterion on both components of u, every adapt_every steps
+  bool adapted = false;
+  if (adaptive)
+    ns.add_hook(qf::Stage::adapt, "wavelet", [&](qf::NavierStokes& n) {
+      if (n.steps() % s.adapt_every != 0) return;
+      const qf::WaveletField fields[] = {{n.u.x, s.tolerance}, {n.u.y, s.tolerance}};
+      qf::WaveletParams wp;
+      wp.min_level = start_level;
+      wp.max_level = s.level;
+      const auto st = qf::adapt_wavelet(t, fields, wp);
+      if (st.refined + st.coarsened == 0) return;
+      // eta follows as a field; the solvers and the face velocity are made again
+      n.adapted();
+      adapted = true;
+    });
   ns.refresh();
   Result r;
   qf::Array previous;
-  double change = 1.0;
-  int failures = 0;
+  double change = 1.0, leaf_sum = 0.0;
   while (ns.steps() < s.max_steps) {
     previous = t.data(ns.u.x);
-    const auto st = ns.step();
-    failures = (st.pressure.converged && st.viscous.converged) ? 0 : failures + 1;
+    adapted = false;
+    qf::StepStats st;
+    try {
+      st = ns.step();
+    } catch (const qf::SolveFailure& e) {
+      r.failed = true;
+      r.failure = e.what();
+      break;
+    }
+    leaf_sum += static_cast<double>(t.leaf_cells());
+    if (adapted) continue; // the fields moved: the change is measured over steps that keep the tree
     change = 0.0;
     for (std::size_t k = 0; k < previous.size(); ++k)
       change = std::max(change, std::abs(t.data(ns.u.x)[k] - previous[k]));
     change /= st.dt;
-    if (!std::isfinite(change) || failures >= 5) {
-      r.failed = true;
-      break;
-    }
     if (s.progress && ns.steps() % 200 == 0) s.progress(ns.steps(), ns.time(), change);
     if (change < s.steady) {
       r.steady = true;
@@ -100,6 +126,7 @@ inline Result run(const Settings& s) {
   r.steps = ns.steps();
   r.t = ns.time();
   r.leaves = t.leaf_cells();
+  r.mean_leaves = ns.steps() > 0 ? leaf_sum / static_cast<double>(ns.steps()) : static_cast<double>(r.leaves);
   // the streamfunction: lap psi = -omega, omega = dv/dx - du/dy, psi = 0 on the walls, so
   // that u = dpsi/dy, v = -dpsi/dx and the primary vortex has psi < 0
   auto psi = t.add_scalar("psi");

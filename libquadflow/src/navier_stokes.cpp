@@ -6,32 +6,129 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace qf {
 
-NavierStokes::NavierStokes(Tree& tree, NSParams params) : t_(tree), params_(params) {
-  if (!(params_.cfl > 0.0 && params_.cfl <= 0.5))
-    throw std::invalid_argument("NavierStokes: cfl must be in (0, 0.5]");
-  if (!(params_.dt_max > 0.0)) throw std::invalid_argument("NavierStokes: dt_max must be positive");
-  if (!(params_.growth >= 1.0)) throw std::invalid_argument("NavierStokes: growth must be >= 1");
-  if (!(params_.hold > 0.0 && params_.hold <= 1.0))
-    throw std::invalid_argument("NavierStokes: hold must be in (0, 1]");
-  u = t_.add_vector(t_.unused_name("u"));
-  g = t_.add_vector(t_.unused_name("g"));
-  uf = t_.add_face_vector(t_.unused_name("uf"));
-  p = t_.add_scalar(t_.unused_name("p"));
-  rho = t_.add_scalar(t_.unused_name("rho"));
-  eta = t_.add_scalar(t_.unused_name("eta"));
+namespace {
+
+void check(const NSParams& p) {
+  if (!(p.cfl > 0.0 && p.cfl <= 0.5)) throw std::invalid_argument("NavierStokes: cfl must be in (0, 0.5]");
+  if (!(p.dt_max > 0.0)) throw std::invalid_argument("NavierStokes: dt_max must be positive");
+  if (!(p.growth >= 1.0)) throw std::invalid_argument("NavierStokes: growth must be >= 1");
+  if (!(p.hold > 0.0 && p.hold <= 1.0)) throw std::invalid_argument("NavierStokes: hold must be in (0, 1]");
+  if (p.max_failed_steps < 1) throw std::invalid_argument("NavierStokes: max_failed_steps must be >= 1");
+}
+
+std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> out;
+  std::istringstream in(line);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+bool finite(const MGStats& st) { return std::isfinite(st.residual_after); }
+
+} // namespace
+
+NavierStokes::NavierStokes(Tree& tree, NSParams params) : t_(tree), params_(std::move(params)) {
+  check(params_);
+  add_fields(nullptr);
+  for (const auto f : {u.x, u.y, g.x, g.y, p, eta}) std::fill(t_.data(f).begin(), t_.data(f).end(), 0.0);
+  std::fill(t_.data(rho).begin(), t_.data(rho).end(), 1.0);
+  std::fill(t_.data(uf).begin(), t_.data(uf).end(), 0.0);
+}
+
+NavierStokes::NavierStokes(Tree& tree, NSParams params, const State& state)
+    : t_(tree), params_(std::move(params)) {
+  check(params_);
+  t_.retain_fields(words(state.get<std::string>("restart.cells")),
+                   words(state.get<std::string>("restart.faces")));
+  add_fields(&state);
+  t_now_ = state.get<double>("ns.t");
+  steps_ = state.get<std::int64_t>("ns.steps");
+  dt_ = state.get<double>("ns.dt");
+  previous_dt_ = state.get<double>("ns.previous_dt");
+  failed_steps_ = static_cast<int>(state.get<std::int64_t>("ns.failed_steps"));
+}
+
+// The solver's own fields, new or (restart) found by the names the checkpoint stored; the
+// work fields new in both cases.
+void NavierStokes::add_fields(const State* restart) {
+  std::vector<std::string> names;
+  if (restart) {
+    names = words(restart->get<std::string>("ns.fields"));
+    if (names.size() != 8) throw std::runtime_error("NavierStokes restart: 'ns.fields' must name 8 fields");
+  }
+  const auto cell = [&](int k, const char* base) {
+    if (!restart) return t_.add_scalar(t_.unused_name(base));
+    const Scalar f = t_.find_scalar(names[k]);
+    if (f.id < 0)
+      throw std::runtime_error("NavierStokes restart: the checkpoint has no cell field '" + names[k] + "'");
+    return f;
+  };
+  u = {cell(0, "u.x"), cell(1, "u.y")};
+  g = {cell(2, "g.x"), cell(3, "g.y")};
+  if (restart) {
+    uf = t_.find_face_vector(names[4]);
+    if (uf.id < 0)
+      throw std::runtime_error("NavierStokes restart: the checkpoint has no face field '" + names[4] + "'");
+  } else {
+    uf = t_.add_face_vector(t_.unused_name("uf"));
+  }
+  p = cell(5, "p");
+  rho = cell(6, "rho");
+  eta = cell(7, "eta");
   alpha_ = t_.add_face_vector(t_.unused_name("alpha"));
   accel_ = t_.add_face_vector(t_.unused_name("u.acceleration"));
   rhs_ = t_.add_vector(t_.unused_name("u.rhs"));
   lambda_ = t_.add_scalar(t_.unused_name("u.lambda"));
-  for (const auto f : {u.x, u.y, g.x, g.y, p, eta}) std::fill(t_.data(f).begin(), t_.data(f).end(), 0.0);
-  std::fill(t_.data(rho).begin(), t_.data(rho).end(), 1.0);
-  std::fill(t_.data(uf).begin(), t_.data(uf).end(), 0.0);
   advection_ = std::make_unique<Advection>(t_, uf);
+}
+
+void NavierStokes::register_state(std::string stage, std::vector<Scalar> cells, std::vector<FaceVector> faces,
+                                  std::function<void(State&)> save, std::function<void(const State&)> load) {
+  stage_states_.push_back(
+      {std::move(stage), std::move(cells), std::move(faces), std::move(save), std::move(load)});
+}
+
+void NavierStokes::checkpoint(State& state) const {
+  state.set("ns.t", t_now_);
+  state.set("ns.steps", static_cast<std::int64_t>(steps_));
+  state.set("ns.dt", dt_);
+  state.set("ns.previous_dt", previous_dt_);
+  state.set("ns.failed_steps", static_cast<std::int64_t>(failed_steps_));
+  std::string own, cells, faces;
+  for (const auto f : {u.x, u.y, g.x, g.y}) own += t_.name(f) + " ";
+  own += t_.name(uf) + " " + t_.name(p) + " " + t_.name(rho) + " " + t_.name(eta);
+  cells = t_.name(u.x) + " " + t_.name(u.y) + " " + t_.name(g.x) + " " + t_.name(g.y) + " " + t_.name(p) +
+          " " + t_.name(rho) + " " + t_.name(eta);
+  faces = t_.name(uf);
+  for (const auto& s : stage_states_) {
+    for (const auto f : s.cells) cells += " " + t_.name(f);
+    for (const auto f : s.faces) faces += " " + t_.name(f);
+    if (s.save) s.save(state);
+  }
+  state.set("ns.fields", own);
+  state.set("restart.cells", cells);
+  state.set("restart.faces", faces);
+}
+
+void NavierStokes::resume(const State& state) {
+  for (const auto& s : stage_states_)
+    if (s.load) s.load(state);
+  build_solvers();
+}
+
+void NavierStokes::report(const std::string& line) const {
+  if (params_.log)
+    params_.log(line);
+  else
+    std::fprintf(stderr, "quadflow: %s\n", line.c_str());
 }
 
 NavierStokes::~NavierStokes() = default;
@@ -50,7 +147,7 @@ void NavierStokes::add_hook(Stage stage, std::string name, Hook hook) {
   hooks_[static_cast<std::size_t>(stage)].emplace_back(std::move(name), std::move(hook));
 }
 
-void NavierStokes::refresh() {
+void NavierStokes::build_solvers() {
   rho_seen_.clear(); // the tree's shape may have changed: every solver is made again below
   eta_seen_.clear();
   lambda_seen_.clear();
@@ -62,11 +159,94 @@ void NavierStokes::refresh() {
   else
     projection_->refresh();
   if (!viscosity_) viscosity_ = std::make_unique<Viscosity>(t_, u, rhs_, eta, lambda_);
+}
+
+void NavierStokes::refresh() {
+  build_solvers();
   face_velocity(0.0); // the face velocity of u as it is (its boundary faces from u's conditions)
 }
 
-// alpha = 1 / rho on the faces: the mean of the two cells' 1 / rho (a ghost's across a
-// resolution jump or beyond a side), synchronised
+void NavierStokes::adapted() {
+  build_solvers();
+  face_velocity(0.0);
+  const Array pressure = t_.data(p);
+  const MGStats st = projection_->project(dt_ > 0.0 ? dt_ : 1.0, params_.pressure);
+  if (!st.converged) {
+    char line[160];
+    std::snprintf(line, sizeof line,
+                  "step %ld (t = %.6g): the projection after the adaptation reached its cap (residual %.3e)",
+                  steps_, t_now_, st.residual_after);
+    report(line);
+  }
+  t_.data(p) = pressure;
+}
+
+// The viscous stopping test in velocity units. Every eigenvalue of -(div(2 eta D) - rho / dt)
+// is at least min(rho) / dt, so a residual below tol min(rho) max|u| / dt bounds the solve's
+// velocity error by tol max|u|, whatever the contrast of eta. A tolerance relative to the
+// initial residual does not: that residual is dominated by the stiff cells' eta / h^2 terms,
+// and at a contrast of 1e6 with a resolution jump one solve returned a velocity farther from
+// the solution than its guess, a loop that grew by 13% a step
+// (tests/unit/test_layered_couette.cpp). The target is kept above the round-off floor of
+// the residual, near eps eta_max max|u| / h_min^2 (measured 3e-6 in that test): at ten times
+// that. At rest (max|u| = 0: moved only by boundary data) the relative test stays.
+MGParams NavierStokes::viscous_tolerance(double eta_max, std::vector<double>& scratch) {
+  MGParams mp = params_.viscous;
+  if (!mp.relative) return mp;
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const double umax = max_over_leaves(t_, scratch, [&](std::int32_t b) {
+    double m = 0.0;
+    for (const auto f : {u.x, u.y}) {
+      const double* v = t_.cells(f, b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) m = std::max(m, std::abs(v[i + j * P]));
+    }
+    return m;
+  });
+  if (!(umax > 0.0) || !std::isfinite(umax)) return mp;
+  double rho_min = std::numeric_limits<double>::infinity(), h_min = rho_min;
+  for (const auto b : t_.leaves()) {
+    h_min = std::min(h_min, t_.h(b));
+    const double* r = t_.cells(rho, b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) rho_min = std::min(rho_min, r[i + j * P]);
+  }
+  const double floor = 10.0 * std::numeric_limits<double>::epsilon() * eta_max / (h_min * h_min) * umax;
+  mp.relative = false;
+  mp.tolerance = std::max(params_.viscous.tolerance * rho_min * umax / dt_, floor);
+  return mp;
+}
+
+// A solve, and if it reached its cap a second one with the retry method (logged both).
+template <class Solve>
+MGStats NavierStokes::solve_with_retry(const char* what, Method first, Method retry, Solve&& solve,
+                                       bool& retried) {
+  const MGStats st = solve(first, false);
+  if (st.converged) return st;
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "step %ld (t = %.6g): the %s solve (%s) %s: %d cycles, residual %.3e; retrying with %s",
+                steps_, t_now_, what, method_name(first), finite(st) ? "reached its cap" : "went non-finite",
+                st.cycles, st.residual_after, method_name(retry));
+  report(line);
+  retried = true;
+  const MGStats again = solve(retry, !finite(st));
+  if (!again.converged) {
+    std::snprintf(line, sizeof line,
+                  "step %ld (t = %.6g): the %s solve failed again (%s): %d cycles, residual %.3e", steps_,
+                  t_now_, what, method_name(retry), again.cycles, again.residual_after);
+    report(line);
+  }
+  return again;
+}
+
+// alpha = 1 / rho on the faces, rho the mean of the two cells' (a ghost's across a
+// resolution jump or beyond a side), synchronised. The mean of rho, not of 1 / rho (as
+// Basilisk takes the face density from the face fraction): on a face between a heavy and
+// a light cell, the mean of 1 / rho would give the heavy cell's correction the light
+// fluid's mobility (500 times its own at a ratio of 1e3), and a tank at rest then drifted
+// away by 0.8% a step (tests/unit/test_open_boundary.cpp).
 void NavierStokes::set_alpha() {
   const int B = t_.block_size();
   const auto P = t_.stride();
@@ -209,7 +389,25 @@ StepStats NavierStokes::step() {
     // stencils again only when they changed (a flow of constant properties and steady dt
     // builds them once)
     if (changed(eta, eta_seen_) || changed(lambda_, lambda_seen_)) viscosity_->refresh();
-    st.viscous = viscosity_->solve_bicgstab(params_.viscous);
+    const MGParams viscous_params = viscous_tolerance(viscous, scratch);
+    st.viscous = solve_with_retry(
+        "viscous", params_.viscous_method, params_.viscous_retry,
+        [&](Method m, bool reset) {
+          if (reset) // the first attempt left non-finite values: start again from u + dt g
+            for_each_leaf(t_, [&](std::int32_t b) {
+              const double* r = t_.cells(rho, b);
+              for (int c = 0; c < 2; ++c) {
+                double* v = t_.cells(c ? u.y : u.x, b);
+                const double* f = t_.cells(c ? rhs_.y : rhs_.x, b);
+                for (int j = 0; j < B; ++j)
+                  for (int i = 0; i < B; ++i) v[i + j * P] = -f[i + j * P] * dt_ / r[i + j * P];
+              }
+            });
+          return m == Method::multigrid ? viscosity_->solve(viscous_params)
+                 : m == Method::cg      ? viscosity_->solve_cg(viscous_params)
+                                        : viscosity_->solve_bicgstab(viscous_params);
+        },
+        st.viscous_retried);
     for_each_leaf(t_, [&](std::int32_t b) {
       for (int m = 0; m < 2; ++m) {
         double* v = t_.cells(m ? u.y : u.x, b);
@@ -226,7 +424,14 @@ StepStats NavierStokes::step() {
     projection_->refresh();
   }
   face_velocity(dt_);
-  st.pressure = projection_->project(dt_, params_.pressure, u);
+  st.pressure = solve_with_retry(
+      "pressure", params_.pressure_method, params_.pressure_retry,
+      [&](Method m, bool reset) {
+        if (reset) std::fill(t_.data(p).begin(), t_.data(p).end(), 0.0);
+        return projection_->solve(dt_, params_.pressure, m);
+      },
+      st.pressure_retried);
+  projection_->correct(dt_, u);
   // g = the cell mean of a - alpha grad p on the faces; the projection took dt alpha grad p
   // off u already, the acceleration is added here
   const FaceVector flux = projection_->gradient();
@@ -249,6 +454,34 @@ StepStats NavierStokes::step() {
         vy[c] += dt_ * mean_ay;
       }
   });
+  // a run that cannot go on stops here, before the stages that would write its state
+  st.failed = !st.pressure.converged || (viscous > 0.0 && !st.viscous.converged);
+  failed_steps_ = st.failed ? failed_steps_ + 1 : 0;
+  const double largest = max_over_leaves(t_, scratch, [&](std::int32_t b) {
+    double m = 0.0;
+    for (const auto f : {u.x, u.y}) {
+      const double* v = t_.cells(f, b);
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          const double a = std::abs(v[i + j * P]);
+          m = (a > m || std::isnan(a)) ? a : m;
+        }
+    }
+    return m;
+  });
+  if (!std::isfinite(largest)) {
+    char line[160];
+    std::snprintf(line, sizeof line, "step %ld (t = %.6g, dt = %.3e): the velocity is not finite", steps_,
+                  t_now_, dt_);
+    throw SolveFailure(line);
+  }
+  if (failed_steps_ >= params_.max_failed_steps) {
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "step %ld (t = %.6g): %d steps in a row whose solves failed even when retried", steps_,
+                  t_now_, failed_steps_);
+    throw SolveFailure(line);
+  }
   run(Stage::projection);
   run(Stage::adapt);
   run(Stage::output);

@@ -44,10 +44,20 @@ double Projection::max_divergence() {
   });
 }
 
-MGStats Projection::project(double dt, const MGParams& params, Vector u) {
-  if (!(dt > 0.0)) throw std::invalid_argument("Projection::project: dt must be positive");
+MGStats Projection::solve(double dt, const MGParams& params, Method method) {
+  if (!(dt > 0.0)) throw std::invalid_argument("Projection: dt must be positive");
   divergence(1.0 / dt);
-  const MGStats st = poisson_->solve(params);
+  switch (method) {
+  case Method::bicgstab:
+    return poisson_->solve_bicgstab(params);
+  case Method::cg:
+    return poisson_->solve_cg(params);
+  default:
+    return poisson_->solve(params);
+  }
+}
+
+void Projection::correct(double dt, Vector u) {
   // the solve ended on a residual evaluation: the flux field holds alpha grad p, synchronised
   const FaceVector flux = poisson_->flux();
   const int B = t_.block_size();
@@ -71,6 +81,11 @@ MGStats Projection::project(double dt, const MGParams& params, Vector u) {
       }
   });
   t_.sync_faces(uf_);
+}
+
+MGStats Projection::project(double dt, const MGParams& params, Vector u) {
+  const MGStats st = solve(dt, params, Method::multigrid);
+  correct(dt, u);
   return st;
 }
 

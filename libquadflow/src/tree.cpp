@@ -82,6 +82,15 @@ FaceVector Tree::find_face_vector(const std::string& name) const {
   return FaceVector{-1};
 }
 
+void Tree::retain_fields(const std::vector<std::string>& cell_names,
+                         const std::vector<std::string>& face_names) {
+  const auto listed = [](const std::vector<std::string>& names, const std::string& name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  std::erase_if(cells_, [&](const CellField& f) { return !listed(cell_names, f.name); });
+  std::erase_if(faces_, [&](const FaceField& f) { return !listed(face_names, f.name); });
+}
+
 std::size_t Tree::memory_bytes() const {
   std::size_t bytes = sizeof(*this) + topo_.memory_bytes() + h_.capacity() * sizeof(double) +
                       owned_.capacity() * sizeof(OwnedFaces) + plan_.bytes();

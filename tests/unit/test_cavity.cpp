@@ -71,9 +71,10 @@ TEST(Cavity, Re100AgreesWithGhia) {
     previous = t.data(ns.u.x);
     const auto st = ns.step();
     if (!(st.pressure.converged && st.viscous.converged) && solves_converged)
-      std::printf("step %ld: pressure %d (%d cycles, %.2e -> %.2e), viscous %d (%d it, %.2e -> %.2e)\n", ns.steps(),
-                  st.pressure.converged, st.pressure.cycles, st.pressure.residual_before, st.pressure.residual_after,
-                  st.viscous.converged, st.viscous.iterations, st.viscous.residual_before, st.viscous.residual_after);
+      std::printf("step %ld: pressure %d (%d cycles, %.2e -> %.2e), viscous %d (%d it, %.2e -> %.2e)\n",
+                  ns.steps(), st.pressure.converged, st.pressure.cycles, st.pressure.residual_before,
+                  st.pressure.residual_after, st.viscous.converged, st.viscous.iterations,
+                  st.viscous.residual_before, st.viscous.residual_after);
     solves_converged = solves_converged && st.pressure.converged && st.viscous.converged;
     change = 0.0;
     for (std::size_t k = 0; k < previous.size(); ++k)

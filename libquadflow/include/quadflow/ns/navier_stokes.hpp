@@ -18,15 +18,30 @@
 //               L-stable, so stiff (high-eta) modes are damped, not left oscillating;
 //   projection  uf = the face mean of u (the boundary faces from u's conditions) + dt a on
 //               the faces (not on walls: on the boundary faces where p is prescribed),
-//               projected with alpha = 1 / rho (ns/projection.hpp); u corrected by dt g,
-//               g = the cell mean of a - alpha grad p on the faces (Basilisk's
-//               centered_gradient), so that a fluid at rest stays at rest;
+//               projected with alpha = 1 / (the face mean of rho) (ns/projection.hpp);
+//               u corrected by dt g, g = the cell mean of a - alpha grad p on the faces
+//               (Basilisk's centered_gradient), so that a fluid at rest stays at rest;
 //   adapt, output, end_of_step   hooks only.
 // The pressure p is the full pressure (its conditions are the caller's: Neumann at walls,
-// Dirichlet at open boundaries). Each solve's statistics are kept in the step's StepStats;
-// a solve that reaches its cap is reported there (converged false), the caller decides.
+// Dirichlet at open boundaries). Each solve's statistics are kept in the step's StepStats.
+//
+// Failed solves. A solve that reaches its cap is logged (NSParams::log) and retried with
+// a preconditioned Krylov method (NSParams::viscous_retry, CG; pressure_retry, BiCGStab; from
+// a zero pressure, or from the step's start velocity, if the first attempt left non-finite
+// values). A step whose solve still failed
+// counts as failed; after max_failed_steps failed steps in a row, or at once if the velocity
+// is not finite, step() throws SolveFailure before the output stage, so that the last good
+// output stays the program's (which then exits with code 2).
+//
+// Restart. checkpoint(state) puts into a snapshot's State what the next step depends on
+// besides the fields: time, step count, the last dt, the failure count, the names of the
+// fields a restart keeps, and what each stage registered (register_state). A run read back
+// with read_snapshot continues bitwise: NavierStokes(tree, params, state) drops the work
+// fields the snapshot carried and finds its own by name, then (hooks and stage states
+// registered again, boundary conditions set again) resume(state) in place of refresh().
 #pragma once
 
+#include "quadflow/io/state.hpp"
 #include "quadflow/ns/advection.hpp"
 #include "quadflow/ns/projection.hpp"
 #include "quadflow/solvers/viscosity.hpp"
@@ -35,6 +50,7 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -60,8 +76,19 @@ struct NSParams {
   /// the solves' parameters. Pressure: an absolute 1e-6 on div(alpha grad p) - div(uf*) / dt,
   /// so that |div uf| <= 1e-6 dt after the projection (a relative tolerance fails near a
   /// steady state, where div(uf*) itself is at the round-off floor). Viscous: Galerkin
-  /// BiCGStab to 1e-6 relative.
+  /// BiCGStab, a "relative" tolerance 1e-6 meaning a residual below 1e-6 min(rho) max|u| / dt
+  /// (a velocity error below 1e-6 max|u|: NavierStokes::viscous_tolerance); absolute if
+  /// relative is false.
   MGParams pressure, viscous;
+  Method pressure_method = Method::multigrid, viscous_method = Method::bicgstab;
+  /// the second attempt of a solve that reached its cap: the preconditioned CG where the
+  /// problem allows it (the viscous one: lambda = -rho / dt makes it definite); the pressure
+  /// of a closed box is singular, which CG's Galerkin preconditioner cannot take, so its
+  /// retry is the multigrid-preconditioned BiCGStab
+  Method pressure_retry = Method::bicgstab, viscous_retry = Method::cg;
+  int max_failed_steps = 3; ///< failed steps in a row before step() throws SolveFailure
+  /// where failed solves are reported (empty: standard error, one line each)
+  std::function<void(const std::string&)> log;
   NSParams() {
     pressure.relative = false;
     pressure.tolerance = 1e-6;
@@ -73,7 +100,15 @@ struct NSParams {
 struct StepStats {
   double t = 0.0, dt = 0.0;
   const char* dt_limit = ""; ///< "cfl", "dt_max", "growth" or "held"
-  MGStats pressure, viscous;
+  MGStats pressure, viscous; ///< the last attempt of each solve
+  bool pressure_retried = false, viscous_retried = false;
+  bool failed = false; ///< a solve failed even when retried
+};
+
+/// A run that cannot go on: non-finite velocities, or solves that kept failing.
+class SolveFailure : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
 };
 
 class NavierStokes {
@@ -84,12 +119,32 @@ public:
   /// (-grad p / rho at the cells), rho and eta. Set their boundary conditions, the initial
   /// u, and call refresh() before the first step (and after every adaptation).
   NavierStokes(Tree& tree, NSParams params = {});
+  /// A restart: `tree` and `state` read from a checkpoint (read_snapshot). The tree keeps
+  /// only the fields the checkpoint listed (other handles into it are stale: find them
+  /// again by name); then register the hooks and stage states, set the boundary
+  /// conditions, and call resume(state).
+  NavierStokes(Tree& tree, NSParams params, const State& state);
   ~NavierStokes();
 
   void add_hook(Stage stage, std::string name, Hook hook);
   /// Solvers follow the tree's shape and the projected face velocity the initial u.
   void refresh();
+  /// After an adaptation in the course of a run (an adapt-stage hook calls it): the solvers
+  /// follow the new tree, and the face velocity, taken again from the cell velocity, is
+  /// projected (into a copy of p, which stays the step's pressure) so that the next
+  /// advection sees a divergence-free uf on the new faces as on the old.
+  void adapted();
   StepStats step();
+
+  /// What a stage needs for a bitwise restart besides the solver's fields: its own fields
+  /// (kept by a restart), and values saved into / loaded from the checkpoint's State.
+  void register_state(std::string stage, std::vector<Scalar> cells, std::vector<FaceVector> faces,
+                      std::function<void(State&)> save = {}, std::function<void(const State&)> load = {});
+  /// Put the solver's and the stages' state into `state` (with write_snapshot next).
+  void checkpoint(State& state) const;
+  /// After the restart constructor: the stages' states loaded, the solvers built for the
+  /// tree as it is, the face velocity kept as the checkpoint had it.
+  void resume(const State& state);
 
   Tree& tree() { return t_; }
   const NSParams& params() const { return params_; }
@@ -103,6 +158,19 @@ public:
   Scalar p, rho, eta;
 
 private:
+  struct StageState {
+    std::string stage;
+    std::vector<Scalar> cells;
+    std::vector<FaceVector> faces;
+    std::function<void(State&)> save;
+    std::function<void(const State&)> load;
+  };
+  void add_fields(const State* restart);
+  void build_solvers();
+  void report(const std::string& line) const;
+  MGParams viscous_tolerance(double eta_max, std::vector<double>& scratch);
+  template <class Solve>
+  MGStats solve_with_retry(const char* what, Method first, Method retry, Solve&& solve, bool& retried);
   void face_velocity(double dt);
   void set_alpha();
   void set_acceleration();
@@ -120,6 +188,8 @@ private:
   double t_now_ = 0.0, dt_ = 0.0, previous_dt_ = 0.0;
   Array rho_seen_, eta_seen_, lambda_seen_; // the values the solvers were last built for
   long steps_ = 0;
+  int failed_steps_ = 0;
+  std::vector<StageState> stage_states_;
 };
 
 } // namespace qf

@@ -37,6 +37,12 @@ public:
   /// statistics are the pressure solve's (converged false: the caller decides).
   MGStats project(double dt, const MGParams& params = {}, Vector u = {});
 
+  /// The projection in its two halves, for a caller that retries a failed solve: the
+  /// pressure solve for the step dt (p as the first guess, which a retry may reset) ...
+  MGStats solve(double dt, const MGParams& params, Method method);
+  /// ... and the correction of uf (and of u if given) by the last solve's gradient.
+  void correct(double dt, Vector u = {});
+
   /// alpha grad p on the faces of the last projection (synchronised)
   FaceVector gradient() const { return poisson_->flux(); }
 

@@ -26,6 +26,14 @@
 
 namespace qf {
 
+/// How a linear problem is solved: multigrid cycles alone, or a Krylov method preconditioned
+/// by one cycle per application (solvers/krylov.hpp).
+enum class Method { multigrid, bicgstab, cg };
+
+inline const char* method_name(Method m) {
+  return m == Method::multigrid ? "multigrid" : m == Method::bicgstab ? "BiCGStab" : "CG";
+}
+
 struct MGParams {
   double tolerance = 1e-8; ///< on the max norm of the residual
   bool relative = true;    ///< tolerance relative to the initial residual (else absolute)

@@ -144,6 +144,10 @@ public:
   /// the field of that name, or id -1
   Scalar find_scalar(const std::string& name) const;
   FaceVector find_face_vector(const std::string& name) const;
+  /// Remove every field not named in these lists, keeping the order of the others (handles
+  /// taken before are then stale: find the fields again by name). A restart uses it to drop
+  /// the solvers' work fields that a checkpoint carried, before the solvers add their own.
+  void retain_fields(const std::vector<std::string>& cell_names, const std::vector<std::string>& face_names);
   const InterGrid& intergrid(Scalar f) const { return cells_[f.id].ops; }
   void set_intergrid(Scalar f, InterGrid ops) { cells_[f.id].ops = std::move(ops); }
 

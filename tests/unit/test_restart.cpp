@@ -1,0 +1,169 @@
+// The Navier-Stokes run as a program sees it over its life: a checkpoint written and read
+// back continues bitwise, and solves that fail are retried, then stop the run.
+//   Restart: a lid-driven box with variable density (1 to 3) and viscosity (1e-2 to 1e-1)
+//   under gravity, a band of finer cells (resolution jumps), and a stage that keeps a value
+//   of its own (a time integral of the kinetic energy). 20 steps straight against 10 steps,
+//   a checkpoint (write_snapshot), a new program's read_snapshot and 10 steps: the same bits
+//   in every field and in the stage's value.
+//   Failures: a pressure solve capped at one cycle fails, is retried (logged), and
+//   after max_failed_steps such steps step() throws SolveFailure; a non-finite velocity
+//   throws at once.
+#include <quadflow/io/snapshot.hpp>
+#include <quadflow/ns/navier_stokes.hpp>
+
+#include "refine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace {
+
+using qf::Side;
+
+qf::NSParams params() {
+  qf::NSParams p;
+  p.ay = -1.0;
+  p.dt_max = 0.01;
+  return p;
+}
+
+void set_conditions(qf::Tree& t, qf::NavierStokes& ns) {
+  for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) {
+    t.set_bc(ns.u.x, side, qf::dirichlet(side == Side::top ? 1.0 : 0.0));
+    t.set_bc(ns.u.y, side, qf::dirichlet(0.0));
+    t.set_bc(ns.p, side, qf::neumann(0.0));
+  }
+}
+
+/// The stage with a state of its own: the time integral of the kinetic energy.
+struct Energy {
+  double integral = 0.0;
+  void attach(qf::NavierStokes& ns) {
+    ns.add_hook(qf::Stage::end_of_step, "energy", [this](qf::NavierStokes& s) {
+      qf::Tree& t = s.tree();
+      double e = 0.0;
+      for (const auto b : t.leaves())
+        for (int j = 0; j < t.block_size(); ++j)
+          for (int i = 0; i < t.block_size(); ++i)
+            e += 0.5 * t.at(s.rho, b, i, j) *
+                 (std::pow(t.at(s.u.x, b, i, j), 2) + std::pow(t.at(s.u.y, b, i, j), 2)) * t.h(b) * t.h(b);
+      integral += e * s.dt();
+    });
+    ns.register_state(
+        "energy", {}, {}, [this](qf::State& st) { st.set("energy.integral", integral); },
+        [this](const qf::State& st) { integral = st.get<double>("energy.integral"); });
+  }
+};
+
+std::unique_ptr<qf::Tree> box() {
+  auto t = std::make_unique<qf::Tree>(qf::Domain{0.0, 0.0, 1.0, 1, 1}, qf::TreeOptions{8, 6});
+  refine(*t, 4, 6, [](double, double y) { return std::abs(y - 0.6) < 0.1; });
+  return t;
+}
+
+void start(qf::Tree& t, qf::NavierStokes& ns) {
+  for (const auto b : t.leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const double x = t.x(b, i), y = t.y(b, j);
+        t.at(ns.rho, b, i, j) = 2.0 + std::tanh((y - 0.5) / 0.1);
+        t.at(ns.eta, b, i, j) = 0.01 + 0.09 * x * x;
+      }
+  set_conditions(t, ns);
+  ns.refresh();
+}
+
+bool same_bits(const qf::Array& a, const qf::Array& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+} // namespace
+
+TEST(Restart, ACheckpointContinuesBitwise) {
+  // the run straight through
+  auto straight_tree = box();
+  qf::NavierStokes straight(*straight_tree, params());
+  Energy straight_energy;
+  straight_energy.attach(straight);
+  start(*straight_tree, straight);
+  for (int n = 0; n < 20; ++n) straight.step();
+
+  // the run interrupted after 10 steps
+  const std::string path = (std::filesystem::temp_directory_path() / "quadflow_test_restart.h5").string();
+  {
+    auto tree = box();
+    qf::NavierStokes ns(*tree, params());
+    Energy energy;
+    energy.attach(ns);
+    start(*tree, ns);
+    for (int n = 0; n < 10; ++n) ns.step();
+    qf::State state;
+    ns.checkpoint(state);
+    qf::write_snapshot(path, *tree, state);
+  }
+  // and continued by another program
+  qf::Snapshot snap = qf::read_snapshot(path);
+  qf::NavierStokes resumed(snap.tree, params(), snap.state);
+  Energy energy;
+  energy.attach(resumed);
+  set_conditions(snap.tree, resumed);
+  resumed.resume(snap.state);
+  EXPECT_EQ(resumed.steps(), 10);
+  for (int n = 0; n < 10; ++n) resumed.step();
+
+  EXPECT_EQ(resumed.steps(), straight.steps());
+  EXPECT_EQ(resumed.time(), straight.time());
+  EXPECT_EQ(energy.integral, straight_energy.integral);
+  EXPECT_GT(energy.integral, 0.0);
+  for (const char* name : {"u.x", "u.y", "g.x", "g.y", "p"}) {
+    const auto a = straight_tree->find_scalar(name), b = snap.tree.find_scalar(name);
+    ASSERT_GE(b.id, 0) << name;
+    EXPECT_TRUE(same_bits(straight_tree->data(a), snap.tree.data(b))) << name;
+  }
+  EXPECT_TRUE(same_bits(straight_tree->data(straight.uf), snap.tree.data(resumed.uf)));
+  // the restart kept the solver's fields and dropped the work fields the file carried
+  EXPECT_EQ(snap.tree.scalar_count(), straight_tree->scalar_count());
+  EXPECT_EQ(snap.tree.face_count(), straight_tree->face_count());
+  std::filesystem::remove(path);
+  std::filesystem::remove(qf::xdmf_path(path));
+}
+
+TEST(Restart, FailedSolvesAreRetriedThenStopTheRun) {
+  auto t = box();
+  qf::NSParams p = params();
+  p.pressure.max_cycles = 1; // one cycle cannot reach 1e-6 from rest under gravity
+  p.max_failed_steps = 2;
+  std::vector<std::string> log;
+  p.log = [&](const std::string& line) { log.push_back(line); };
+  qf::NavierStokes ns(*t, p);
+  start(*t, ns);
+  const auto first = ns.step();
+  EXPECT_TRUE(first.pressure_retried);
+  EXPECT_TRUE(first.failed);
+  ASSERT_EQ(log.size(), 2u); // the cap, and the retry's failure
+  EXPECT_NE(log[0].find("pressure solve (multigrid) reached its cap"), std::string::npos) << log[0];
+  EXPECT_NE(log[0].find("retrying with BiCGStab"), std::string::npos) << log[0];
+  EXPECT_NE(log[1].find("failed again (BiCGStab)"), std::string::npos) << log[1];
+  EXPECT_THROW(ns.step(), qf::SolveFailure);
+  EXPECT_EQ(ns.steps(), 1); // the failed step was not counted as made
+}
+
+TEST(Restart, ANonFiniteVelocityStopsTheRunAtOnce) {
+  auto t = box();
+  qf::NavierStokes ns(*t, params());
+  start(*t, ns);
+  t->at(ns.u.x, t->leaves()[3], 2, 2) = std::numeric_limits<double>::quiet_NaN();
+  try {
+    ns.step();
+    FAIL() << "no SolveFailure";
+  } catch (const qf::SolveFailure& e) {
+    EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+  }
+}
