@@ -72,6 +72,10 @@ inline Result run(const Settings& s) {
   qf::NSParams params;
   params.cfl = 0.4;
   params.dt_max = 0.5 * h;
+  // one viscosity everywhere: plain V-cycles on rediscretised levels converge in two or
+  // three (eta dt / h^2 <= 0.5 / Re h); the Galerkin levels and BiCGStab are for contrasts
+  params.viscous_method = qf::Method::multigrid;
+  params.viscous.galerkin = false;
   qf::NavierStokes ns(t, params);
   for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom})
     t.set_bc(ns.u.x, side, qf::dirichlet(0.0));

@@ -340,10 +340,15 @@ StepStats NavierStokes::step() {
     }
     // the previous step kept while it is within the limits and above `hold` of them: the
     // implicit viscous operator (-rho / dt on its diagonal) and its Galerkin levels are then
-    // built again only when the step really changes, not at every wobble of the CFL limit
+    // built again only when the step really changes, not at every wobble of the CFL limit.
+    // A step that must shrink shrinks to halfway into that band, so that a limit drifting
+    // down (a flow speeding up) is followed in steps of (1 - hold) / 2, not at every step
+    // (measured: the cavity's viscous levels were built again at 99% of its steps).
     if (previous_dt_ <= dt_ && previous_dt_ >= params_.hold * dt_) {
       dt_ = previous_dt_;
       st.dt_limit = "held";
+    } else if (previous_dt_ > dt_) {
+      dt_ *= 0.5 * (1.0 + params_.hold);
     }
   }
   st.dt = dt_;
@@ -388,7 +393,10 @@ StepStats NavierStokes::step() {
     // eta and lambda = -rho / dt: the coefficients, the coarsest level and the Galerkin
     // stencils again only when they changed (a flow of constant properties and steady dt
     // builds them once)
-    if (changed(eta, eta_seen_) || changed(lambda_, lambda_seen_)) viscosity_->refresh();
+    if (changed(eta, eta_seen_) || changed(lambda_, lambda_seen_)) {
+      viscosity_->refresh();
+      st.viscous_rebuilt = true;
+    }
     const MGParams viscous_params = viscous_tolerance(viscous, scratch);
     st.viscous = solve_with_retry(
         "viscous", params_.viscous_method, params_.viscous_retry,

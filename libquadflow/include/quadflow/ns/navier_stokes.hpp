@@ -102,7 +102,8 @@ struct StepStats {
   const char* dt_limit = ""; ///< "cfl", "dt_max", "growth" or "held"
   MGStats pressure, viscous; ///< the last attempt of each solve
   bool pressure_retried = false, viscous_retried = false;
-  bool failed = false; ///< a solve failed even when retried
+  bool failed = false;          ///< a solve failed even when retried
+  bool viscous_rebuilt = false; ///< the viscous solver's coefficients and levels were made again
 };
 
 /// A run that cannot go on: non-finite velocities, or solves that kept failing.
