@@ -161,7 +161,7 @@ TEST(LayeredCouette, CutInterfacesAcrossAResolutionJumpConvergeAtFirstOrder) {
   // Interfaces at y = 1/3 and 2/3 (theta = 1/3 or 2/3 in every cut cell), the band
   // |y - 1/3| < 0.1 refined one level. Expected max error tau h / 6 in the coarse cut cell at
   // y = 2/3, exactly first order; measured: 1.5625e-2, 7.8125e-3, 3.9063e-3 (orders 1.000, 1.000) after 92,
-  // 159 and 267 steps (5.8 s in all), at most 9 BiCGStab iterations, largest |u| 0.992 U, |v| 4e-9. Order >=
+  // 159 and 559 steps (16 s in all), at most 9 BiCGStab iterations, largest |u| 0.992 U, |v| 4e-9. Order >=
   // 0.9: the error is the cut cells' alone, exactly proportional to h.
   const std::vector<Layer> layers{{1.0 / 3, 1.0}, {2.0 / 3, 1e6}, {1.0, 1.0}};
   double error[3];
