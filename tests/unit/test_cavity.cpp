@@ -1,7 +1,10 @@
 // The lid-driven cavity at Re = 100 on a uniform 32^2 tree, run to a steady state with the
 // Navier-Stokes step (advection, implicit viscosity, projection): the centreline velocities
 // against Ghia, Ghia & Shin (1982), within 0.01 at every tabulated point inside the cavity
-// (Ghia's values are themselves good to about 1%).
+// (Ghia's values are themselves good to about 1%); and the cavity program's adaptive run to
+// 64^2 as well, on fewer leaves.
+#include "../../examples/cavity/cavity_case.hpp"
+
 #include <quadflow/ns/navier_stokes.hpp>
 
 #include <gtest/gtest.h>
@@ -105,4 +108,26 @@ TEST(Cavity, Re100AgreesWithGhia) {
               ns.time(), worst_u, worst_v);
   EXPECT_LE(worst_u, 0.01);
   EXPECT_LE(worst_v, 0.01);
+}
+
+TEST(Cavity, AdaptiveRe100AgreesWithGhiaOnFewerLeaves) {
+  // the wavelet criterion on u, tolerance 1e-2, levels 4 to 6, every 5 steps (the cavity
+  // program's adaptive run): measured 0.0019 (u) and 0.0067 (v) from Ghia, psi_min
+  // -0.102630 (0.8% from Ghia's -0.103423), on 58% of the uniform 64^2 run's leaves
+  cavity::Settings s;
+  s.re = 100.0;
+  s.level = 6;
+  s.min_level = 4;
+  s.tolerance = 1e-2;
+  const auto r = cavity::run(s);
+  ASSERT_TRUE(r.steady);
+  const std::string ref = QF_REFERENCE_DIR;
+  const double du = cavity::deviation(r.u_line, cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0));
+  const double dv = cavity::deviation(r.v_line, cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0));
+  std::printf("%ld steps, %.0f leaves on average; deviation u %.4f, v %.4f; psi_min %.6f\n", r.steps,
+              r.mean_leaves, du, dv, r.psi_min);
+  EXPECT_LE(du, 0.01);
+  EXPECT_LE(dv, 0.01);
+  EXPECT_NEAR(r.psi_min, -0.103423, 0.01 * 0.103423);
+  EXPECT_LE(r.mean_leaves, 0.6 * 64 * 64);
 }
