@@ -5,7 +5,6 @@ add_library(granular
   src/contact/detection.cpp
   src/contact/solver.cpp
   src/contact/system.cpp
-  src/contact/silo.cpp
 )
 add_library(quadflow::granular ALIAS granular)
 set_target_properties(granular PROPERTIES EXPORT_NAME granular OUTPUT_NAME quadflow_granular)
