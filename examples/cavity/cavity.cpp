@@ -101,8 +101,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cavity: --out %s: cannot make that directory\n", out.c_str());
     return 1;
   }
-  s.progress = [](long step, double t, double change) {
-    std::fprintf(stderr, "\rstep %ld  t %.2f  change %.2e  ", step, t, change);
+  s.progress = [](const qf::StepStats& st, double change, std::int64_t leaves) {
+    std::fprintf(stderr,
+                 "\rt %.2f  dt %.2e (%s)  change %.2e  leaves %lld  pressure %d cycles  viscous %d cycles  ",
+                 st.t + st.dt, st.dt, st.dt_limit, change, static_cast<long long>(leaves), st.pressure.cycles,
+                 st.viscous.cycles);
   };
   const auto r = cavity::run(s);
   std::fprintf(stderr, "\n");

@@ -24,7 +24,9 @@ struct Settings {
   int adapt_every = 5;    ///< steps between adaptations
   double steady = 1e-5;   ///< steady when the largest change of u per unit time is below this
   long max_steps = 200000;
-  std::function<void(long, double, double)> progress; ///< (step, t, change), every 200 steps
+  /// every 200 steps: the step's statistics (dt, its active limit, the solves), the change
+  /// of u per unit time, the leaf cells
+  std::function<void(const qf::StepStats&, double, std::int64_t)> progress;
 };
 
 struct Result {
@@ -121,7 +123,7 @@ inline Result run(const Settings& s) {
     for (std::size_t k = 0; k < previous.size(); ++k)
       change = std::max(change, std::abs(t.data(ns.u.x)[k] - previous[k]));
     change /= st.dt;
-    if (s.progress && ns.steps() % 200 == 0) s.progress(ns.steps(), ns.time(), change);
+    if (s.progress && ns.steps() % 200 == 0) s.progress(st, change, t.leaf_cells());
     if (change < s.steady) {
       r.steady = true;
       break;
