@@ -34,6 +34,7 @@ target_compile_definitions(test_cavity PRIVATE QF_REFERENCE_DIR="${CMAKE_CURRENT
 qf_unit_test(test_snapshot)
 # the test opens the files with the HDF5 API too, to check what a viewer would read
 target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)
+qf_unit_test(test_vof_geometry)
 
 # libgranular's Contact Dynamics module
 add_subdirectory(contact)

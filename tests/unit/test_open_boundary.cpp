@@ -4,7 +4,7 @@
 //   pressure gradient balance on the faces, so the velocity stays at the projection's
 //   round-off for 1000 steps.
 //   Outlet: a box of viscous fluid (rho = 1, eta = 1) whose top is open at p = 1 and whose
-//   bottom wall has an open segment [0.4, 0.6] at p = 0 (the silo's boundaries; open: p
+//   bottom wall has an open segment [0.375, 0.625] at p = 0 (the silo's boundaries; open: p
 //   prescribed, zero normal gradient of both velocity components). Each step the flow in
 //   through the top equals the flow out through the segment to the projection's tolerance;
 //   the steady flow rate converges with resolution.
@@ -56,11 +56,11 @@ struct Outlet {
   bool converged = true;
 };
 
-Outlet outlet(int level, double begin, double end) {
+Outlet outlet(int level, double begin, double end, double dt_max) {
   qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {8, level});
   refine(t, level, level, [](double, double) { return false; });
   qf::NSParams params;
-  params.dt_max = 0.02;
+  params.dt_max = dt_max;
   params.growth = 10.0;
   qf::NavierStokes ns(t, params);
   std::fill(t.data(ns.eta).begin(), t.data(ns.eta).end(), 1.0);
@@ -141,7 +141,7 @@ TEST(OpenBoundary, AChannelOpenAtBothEndsCarriesPoiseuillesFlowRate) {
   // 4.1e-5 at 16, 32, 64 cells across (order 2.00)
   double previous = 0.0;
   for (int level = 4; level <= 6; ++level) {
-    const Outlet r = outlet(level, -1.0, 2.0);
+    const Outlet r = outlet(level, -1.0, 2.0, 0.02);
     const double error = std::abs(r.q_outlet - 1.0 / 12);
     std::printf("level %d: flow %.6f, error %.2e, %ld steps\n", level, r.q_outlet, error, r.steps);
     EXPECT_TRUE(r.converged);
@@ -153,24 +153,27 @@ TEST(OpenBoundary, AChannelOpenAtBothEndsCarriesPoiseuillesFlowRate) {
 }
 
 TEST(OpenBoundary, TheInflowThroughTheTopLeavesThroughTheOutletSegment) {
-  // the outlet [0.375, 0.625] on cell faces at every level. The balance: the projection
-  // leaves |div uf| <= 1e-6 dt in every cell, so the net flow out of the unit box is below
-  // 1e-6 dt (measured below 2e-9 with dt = 0.02).
-  // The flow rate converges at order 0.58 (measured 0.01899, 0.01659, 0.01497, 0.01389 at
-  // levels 4 to 7: differences 2.4e-3, 1.6e-3, 1.1e-3): the velocity is singular at the two
-  // corners where the no-slip wall meets the open segment. The same geometry for the Laplace
-  // equation (Dirichlet on the segment, Neumann on the rest of the side) converges at order
-  // 1.0, the Stokes corner at about half of it; the assertion is that order, 0.5.
-  const Outlet coarse = outlet(4, 0.375, 0.625), middle = outlet(5, 0.375, 0.625),
-               fine = outlet(6, 0.375, 0.625);
-  for (const auto* r : {&coarse, &middle, &fine}) {
+  // the outlet [0.375, 0.625] on cell faces at every level; dt = 0.02 (16 h)^2, refined with
+  // h^2. The balance: the projection leaves |div uf| <= 1e-6 dt in every cell, so the net
+  // flow out of the unit box is below 1e-6 dt (measured below 1.1e-9 with dt <= 0.02).
+  // The flow rate: 0.018987, 0.014795, 0.013094 at 16^2..64^2, order 1.30 (1.18 from 32^2
+  // to 128^2: 0.012345). The steady state of the approximate projection depends on dt: the
+  // cell velocity keeps a divergence of order dt h^2 d^4 p, and p is singular at the corners
+  // where the wall meets the segment. At a fixed dt = 0.02 the flow rate converged at order
+  // 0.57 only (64^2: 0.014970 against 0.013094 at dt = 1.25e-3), with dt refined as h at
+  // 0.94.
+  const Outlet coarse = outlet(4, 0.375, 0.625, 0.02), middle = outlet(5, 0.375, 0.625, 0.005),
+               fine = outlet(6, 0.375, 0.625, 0.00125);
+  const Outlet* runs[] = {&coarse, &middle, &fine};
+  for (int k = 0; k < 3; ++k) {
+    const Outlet* r = runs[k];
     std::printf("flow in %.6f out %.6f, worst imbalance %.2e, %ld steps\n", r->q_top, r->q_outlet,
                 r->worst_imbalance, r->steps);
     EXPECT_TRUE(r->converged);
-    EXPECT_LT(r->worst_imbalance, 1e-6 * 0.02);
+    EXPECT_LT(r->worst_imbalance, 1e-6 * 0.02 * std::pow(4.0, -k));
   }
   const double order =
       std::log2(std::abs(coarse.q_outlet - middle.q_outlet) / std::abs(middle.q_outlet - fine.q_outlet));
   std::printf("flow rate order %.2f\n", order);
-  EXPECT_GE(order, 0.5);
+  EXPECT_GE(order, 1.0);
 }

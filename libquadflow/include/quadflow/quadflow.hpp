@@ -22,3 +22,4 @@
 #include "quadflow/tree/key.hpp"
 #include "quadflow/tree/topology.hpp"
 #include "quadflow/tree/tree.hpp"
+#include "quadflow/vof/geometry.hpp"
