@@ -152,17 +152,27 @@ void wavelet_decisions(Tree& tree, std::span<const WaveletField> fields, const W
   wavelet_estimate(tree, fields, r);
   per_block.assign(static_cast<std::size_t>(tree.blocks()), Decision::keep);
   const auto& topo = tree.topology();
+  for (const auto& f : params.forced)
+    if (!(f.x0 < f.x1 && f.y0 < f.y1))
+      throw std::invalid_argument("wavelet: a forced region must have x0 < x1 and y0 < y1");
+  const int B = tree.block_size();
   for_each_leaf(tree, [&](std::int32_t b) {
     const int l = tree.level(b);
     const double e = r[static_cast<std::size_t>(b)];
+    const double h = tree.h(b), x0 = tree.x(b, 0) - 0.5 * h, y0 = tree.y(b, 0) - 0.5 * h;
+    const double x1 = x0 + B * h, y1 = y0 + B * h;
+    int floor_level = min_level;
+    for (const auto& f : params.forced)
+      if (x0 < f.x1 && f.x0 < x1 && y0 < f.y1 && f.y0 < y1)
+        floor_level = std::max(floor_level, std::min(f.level, max_level));
     Decision d = Decision::keep;
-    if (l < min_level)
+    if (l < floor_level)
       d = Decision::refine;
     else if (l > max_level)
       d = Decision::coarsen;
     else if (e > 1.0 && l < max_level)
       d = Decision::refine;
-    else if (l > min_level && e < fraction && r[static_cast<std::size_t>(topo.parent(b))] < fraction)
+    else if (l > floor_level && e < fraction && r[static_cast<std::size_t>(topo.parent(b))] < fraction)
       d = Decision::coarsen; // l > the root's level: the parent exists
     per_block[static_cast<std::size_t>(b)] = d;
   });

@@ -63,11 +63,18 @@ double block_distance(const qf::Tree& t, std::int32_t b) {
   return d;
 }
 
+qf::WaveletParams levels(int min_level, int max_level) {
+  qf::WaveletParams p;
+  p.min_level = min_level;
+  p.max_level = max_level;
+  return p;
+}
+
 struct FrontCase {
   qf::Tree tree{qf::Domain{}, {8, 9}};
   qf::Scalar f = tree.add_scalar("f");
   std::vector<qf::WaveletField> fields{{f, 1e-2}};
-  qf::WaveletParams params{4, 9};
+  qf::WaveletParams params = levels(4, 9);
   qf::WaveletLoopStats adapt_to_front() {
     return qf::adapt_wavelet_to(tree, fields, params, [&](qf::Tree& t) { set_leaves(t, f, front); });
   }
@@ -313,12 +320,12 @@ TEST(Wavelet, SmoothFieldSettles) {
       return std::cos(3.0 * std::numbers::pi * x) * std::cos(2.0 * std::numbers::pi * y);
     });
   };
-  const auto st = qf::adapt_wavelet_to(t, fields, qf::WaveletParams{3, 9}, init);
+  const auto st = qf::adapt_wavelet_to(t, fields, levels(3, 9), init);
   EXPECT_TRUE(st.converged);
   EXPECT_EQ(st.total.coarsened, 0);
   for (int n = 0; n < 3; ++n) {
     init(t);
-    const auto again = qf::adapt_wavelet(t, fields, qf::WaveletParams{3, 9});
+    const auto again = qf::adapt_wavelet(t, fields, levels(3, 9));
     EXPECT_EQ(again.refined + again.coarsened, 0);
   }
   std::vector<double> r;
@@ -350,13 +357,13 @@ TEST(Wavelet, CoarsensBackToMinLevel) {
 // min_level refines everywhere; a max_level below the tree's coarsens what is finer.
 TEST(Wavelet, LevelBounds) {
   FrontCase c;
-  c.params = {5, 9};
+  c.params = levels(5, 9);
   const auto st = qf::adapt_wavelet_to(c.tree, c.fields, c.params, [&](qf::Tree& t) {
     set_leaves(t, c.f, [](double, double) { return 0.0; });
   });
   EXPECT_TRUE(st.converged);
   for (const auto b : c.tree.leaves()) EXPECT_EQ(c.tree.level(b), 5);
-  c.params = {4, 9};
+  c.params = levels(4, 9);
   ASSERT_TRUE(c.adapt_to_front().converged);
   c.params.max_level = 7;
   for (int n = 0; n < 3; ++n) qf::adapt_wavelet(c.tree, c.fields, c.params);
@@ -366,10 +373,41 @@ TEST(Wavelet, LevelBounds) {
     at7 += c.tree.level(b) == 7;
   }
   EXPECT_GT(at7, 0);
-  EXPECT_THROW(qf::adapt_wavelet(c.tree, c.fields, qf::WaveletParams{4, 10}), std::invalid_argument);
-  EXPECT_THROW(qf::adapt_wavelet(c.tree, c.fields, qf::WaveletParams{8, 7}), std::invalid_argument);
+  EXPECT_THROW(qf::adapt_wavelet(c.tree, c.fields, levels(4, 10)), std::invalid_argument);
+  EXPECT_THROW(qf::adapt_wavelet(c.tree, c.fields, levels(8, 7)), std::invalid_argument);
   const std::vector<qf::WaveletField> bad{{c.f, 0.0}};
   EXPECT_THROW(qf::adapt_wavelet(c.tree, bad, c.params), std::invalid_argument);
+}
+
+// A forced region (the silo's outlet) holds its level where the field has no detail at all,
+// and everything away from it stays at min_level; the forced blocks do not coarsen later.
+TEST(Wavelet, ForcedRegionHoldsItsLevel) {
+  FrontCase c;
+  c.params.forced = {{0.45, 0.0, 0.55, 0.05, 8}};
+  const auto constant = [&](qf::Tree& t) { set_leaves(t, c.f, [](double, double) { return 1.0; }); };
+  ASSERT_TRUE(qf::adapt_wavelet_to(c.tree, c.fields, c.params, constant).converged);
+  auto& t = c.tree;
+  const auto overlaps = [&](std::int32_t b) {
+    const double h = t.h(b), x0 = t.x(b, 0) - 0.5 * h, y0 = t.y(b, 0) - 0.5 * h;
+    return x0 < 0.55 && 0.45 < x0 + 8 * h && y0 < 0.05 && 0.0 < y0 + 8 * h;
+  };
+  int forced = 0;
+  for (const auto b : t.leaves()) {
+    if (overlaps(b)) {
+      EXPECT_EQ(t.level(b), 8);
+      ++forced;
+    }
+    // beyond the 2:1 grading of the region (four levels down, within a few block sizes of
+    // it) the tree is at min_level
+    if (std::abs(t.x(b, 4) - 0.5) > 0.4 || t.y(b, 4) > 0.4) {
+      EXPECT_EQ(t.level(b), 4);
+    }
+  }
+  EXPECT_GT(forced, 0);
+  const auto st = qf::adapt_wavelet(t, c.fields, c.params);
+  EXPECT_EQ(st.refined + st.coarsened, 0);
+  c.params.forced = {{0.55, 0.0, 0.45, 0.05, 8}};
+  EXPECT_THROW(qf::adapt_wavelet(t, c.fields, c.params), std::invalid_argument);
 }
 
 namespace {

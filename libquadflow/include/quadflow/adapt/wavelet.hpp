@@ -15,7 +15,9 @@
 // parents inside the block, the parents next to the block restricted from the block's
 // ghost ring (two layers: one parent layer), and prolonged from those.
 //
-// Decision per leaf block (levels are cell levels, as Tree::level and TreeOptions):
+// Decision per leaf block (levels are cell levels, as Tree::level and TreeOptions), with
+// min_level raised to the level of every forced region the block overlaps (capped by
+// max_level):
 //   refine   if level < min_level, or if some cell has e > tolerance for some field and
 //            level < max_level;
 //   coarsen  if level > max_level, or if level > min_level and every cell of the block has
@@ -77,10 +79,19 @@ struct WaveletField {
   double tolerance = 0.0; ///< > 0
 };
 
+/// A region held at (at least) a level whatever the details say: the silo's outlet.
+struct ForcedRegion {
+  double x0, y0, x1, y1; ///< the rectangle; a leaf block overlapping it is held
+  int level;             ///< at least this cell level there (capped by max_level)
+};
+
 struct WaveletParams {
   int min_level = 0;                   ///< coarsest cell level (below the root's means the root's)
   int max_level = -1;                  ///< finest cell level; -1: the tree's max_level
   double coarsen_fraction = 2.0 / 3.0; ///< coarsen where e < this * tolerance (Basilisk's 1/1.5)
+  /// blocks overlapping a region refine to its level and do not coarsen below it: a local
+  /// min_level
+  std::vector<ForcedRegion> forced;
 };
 
 /// Per block (leaf or refined, indexed by block): the largest e / tolerance over the cells of
