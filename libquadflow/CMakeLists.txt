@@ -10,6 +10,7 @@ add_library(quadflow
   src/navier_stokes.cpp
   src/snapshot.cpp
   src/viscosity.cpp
+  src/vof.cpp
   src/wavelet.cpp
   src/aligned.cpp
   src/coarse.cpp

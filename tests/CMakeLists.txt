@@ -35,6 +35,7 @@ qf_unit_test(test_snapshot)
 # the test opens the files with the HDF5 API too, to check what a viewer would read
 target_link_libraries(test_snapshot PRIVATE hdf5::hdf5)
 qf_unit_test(test_vof_geometry)
+qf_unit_test(test_vof)
 
 # libgranular's Contact Dynamics module
 add_subdirectory(contact)

@@ -23,3 +23,4 @@
 #include "quadflow/tree/topology.hpp"
 #include "quadflow/tree/tree.hpp"
 #include "quadflow/vof/geometry.hpp"
+#include "quadflow/vof/vof.hpp"

@@ -1,0 +1,418 @@
+// Split PLIC advection of a volume fraction: the fraction's inter-grid transfer, a disk
+// carried across a periodic box and back, the reversed vortex (Popinet's `reversed` case of
+// Gerris and Basilisk, tests/reference/README.md) on uniform grids and on a tree with
+// resolution jumps, and the exact volume budget with a boundary outflow and a divergent
+// velocity.
+#include <quadflow/adapt/wavelet.hpp>
+#include <quadflow/tree/iterate.hpp>
+#include <quadflow/vof/geometry.hpp>
+#include <quadflow/vof/vof.hpp>
+
+#include "refine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <vector>
+
+namespace {
+
+constexpr double pi = M_PI;
+
+/// The fraction of the square cell of centre (x, y) and side h inside the circle of centre
+/// (X, Y) and radius R: cells cut by the circle are split `depth` times, and the smallest
+/// pieces take the area under the circle's tangent (error ~ (h / 2^depth)^3 / R per piece).
+double circle_fraction(double x, double y, double h, double X, double Y, double R, int depth = 6) {
+  const double d = std::hypot(x - X, y - Y);
+  if (d + 0.7072 * h < R) return 1.0;
+  if (d - 0.7072 * h > R) return 0.0;
+  if (depth == 0 || d == 0.0) return qf::vof::area({(x - X) / d, (y - Y) / d}, (R - d) / h);
+  double s = 0.0;
+  for (int q = 0; q < 4; ++q)
+    s += circle_fraction(x + (q % 2 - 0.5) * 0.5 * h, y + (q / 2 - 0.5) * 0.5 * h, 0.5 * h, X, Y, R,
+                         depth - 1);
+  return 0.25 * s;
+}
+
+struct Circle {
+  double X, Y, R;
+};
+
+/// c on the leaves: the circle's fractions; the periodic images too if `period` > 0
+void set_circle(qf::Tree& t, qf::Scalar c, Circle k, double period = 0.0) {
+  const int B = t.block_size();
+  for (const auto b : t.leaves())
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        double f = 0.0;
+        const int n = period > 0.0 ? 1 : 0;
+        for (int a = -n; a <= n; ++a)
+          for (int e = -n; e <= n; ++e)
+            f += circle_fraction(t.x(b, i), t.y(b, j), t.h(b), k.X + a * period, k.Y + e * period, k.R);
+        t.at(c, b, i, j) = std::min(f, 1.0);
+      }
+}
+
+/// A copy of the leaves' values of c.
+std::vector<double> leaf_values(const qf::Tree& t, qf::Scalar c) {
+  const int B = t.block_size();
+  std::vector<double> v;
+  for (const auto b : t.leaves())
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) v.push_back(t.at(c, b, i, j));
+  return v;
+}
+
+struct Shape {
+  double l1 = 0.0; ///< sum |c - c0| h^2
+  double lo = 1.0; ///< min c
+  double hi = 0.0; ///< max c
+};
+
+Shape compare(const qf::Tree& t, qf::Scalar c, const std::vector<double>& c0) {
+  const int B = t.block_size();
+  Shape s;
+  std::size_t n = 0;
+  for (const auto b : t.leaves()) {
+    const double h2 = t.h(b) * t.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const double v = t.at(c, b, i, j);
+        s.l1 += std::abs(v - c0[n++]) * h2;
+        s.lo = std::min(s.lo, v);
+        s.hi = std::max(s.hi, v);
+      }
+  }
+  return s;
+}
+
+/// Face velocities from a streamfunction, u = -d psi / dy, v = d psi / dx (Basilisk's
+/// orientation), each face's as the difference of psi at its ends over h: the discrete
+/// divergence of every leaf cell is zero to round-off, across resolution jumps too.
+void from_streamfunction(qf::Tree& t, qf::FaceVector uf, const std::function<double(double, double)>& psi) {
+  const int B = t.block_size();
+  for (const auto b : t.leaves()) {
+    const double h = t.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) {
+        const double x = t.x(b, i) - 0.5 * h, y = t.y(b, j);
+        t.face_x(uf, b)[i + j * (B + 1)] = -(psi(x, y + 0.5 * h) - psi(x, y - 0.5 * h)) / h;
+      }
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const double x = t.x(b, i), y = t.y(b, j) - 0.5 * h;
+        t.face_y(uf, b)[i + j * B] = (psi(x + 0.5 * h, y) - psi(x - 0.5 * h, y)) / h;
+      }
+  }
+  t.sync_faces(uf);
+}
+
+void scale_faces(qf::Tree& t, qf::FaceVector to, qf::FaceVector from, double s) {
+  const auto& a = t.data(from);
+  auto& r = t.data(to);
+  for (std::size_t k = 0; k < a.size(); ++k) r[k] = s * a[k];
+  t.sync_faces(to);
+}
+
+struct Run {
+  Shape shape;
+  double volume0 = 0.0, volume = 0.0;
+  double worst_residual = 0.0; ///< largest |budget residual| of a step
+  qf::vof::VolumeBudget total;
+  std::int64_t steps = 0;
+  std::int64_t max_leaf_cells = 0;
+  double seconds = 0.0;
+  double rel_volume_error() const { return std::abs(volume - volume0) / volume0; }
+};
+
+constexpr double T_reversed = 15.0;
+const Circle reversed_circle{-0.2, -0.236338, 0.2};
+
+/// Adaptivity of the reversed vortex: adapt_wavelet on c every step.
+struct Adaptive {
+  qf::WaveletParams params;
+  double tolerance = 5e-3;
+};
+
+/// The reversed vortex in [-0.5, 0.5]^2 on the tree t (leaves already made; refined on
+/// the circle first if `adaptive`): the circle of radius 0.2 at (-0.2, -0.236338),
+/// psi = -1.5 sin(2 pi t / T) sin(pi (x + 1/2)) sin(pi (y + 1/2)) / pi, T = 15, stepped as
+/// Basilisk's reversed.c. The L1 error is measured on the
+/// final tree against the circle's fractions on it.
+Run reversed(qf::Tree& t, double cfl = 0.5, const Adaptive* adaptive = nullptr) {
+  auto c = t.add_scalar("c", qf::vof::intergrid_fraction());
+  auto uf0 = t.add_face_vector("uf0");
+  auto uf = t.add_face_vector("uf");
+  const std::vector<qf::WaveletField> criterion{{c, adaptive ? adaptive->tolerance : 1.0}};
+  if (adaptive)
+    qf::adapt_wavelet_to(t, criterion, adaptive->params,
+                         [&](qf::Tree&) { set_circle(t, c, reversed_circle); });
+  else
+    set_circle(t, c, reversed_circle);
+  const auto psi = [](double x, double y) {
+    return -1.5 * std::sin(pi * (x + 0.5)) * std::sin(pi * (y + 0.5)) / pi;
+  };
+  from_streamfunction(t, uf0, psi);
+  qf::vof::PlicAdvection vof(t, c, uf);
+  Run r;
+  r.volume0 = vof.volume();
+  std::int64_t max_leaves = t.leaf_cells();
+  const auto start = std::chrono::steady_clock::now();
+  double time = 0.0;
+  while (time < T_reversed) {
+    if (adaptive) {
+      const auto a = qf::adapt_wavelet(t, criterion, adaptive->params);
+      if (a.refined + a.coarsened > 0) {
+        from_streamfunction(t, uf0, psi);
+        max_leaves = std::max(max_leaves, t.leaf_cells());
+      }
+    }
+    // Basilisk's stepping: the velocity at the step's start, dt for Courant number cfl
+    // (capped at T / 100 while the flow is at rest), spread evenly over the steps left to T
+    // (its dtnext)
+    scale_faces(t, uf, uf0, std::sin(2.0 * pi * time / T_reversed));
+    const double dt_max = std::min(vof.max_dt(cfl), T_reversed / 100);
+    const double dt = (T_reversed - time) / std::ceil((T_reversed - time) / dt_max * (1 - 1e-12));
+    const auto b = vof.step(dt);
+    r.worst_residual = std::max(r.worst_residual, std::abs(b.residual()));
+    time = std::abs(time + dt - T_reversed) < 1e-12 ? T_reversed : time + dt;
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.volume = vof.volume();
+  r.total = vof.total();
+  r.steps = vof.steps();
+  r.max_leaf_cells = max_leaves;
+  auto exact = t.add_scalar("c_exact");
+  set_circle(t, exact, reversed_circle);
+  r.shape = compare(t, c, leaf_values(t, exact));
+  std::printf(
+      "reversed: %lld leaf cells (at most %lld), %lld steps, %.2f s: L1 %.4e, volume %.3e relative, c in "
+      "[%.3e, 1 + %.3e], worst excess %.3e, budget residual %.3e, divergence term %.3e, clamped %.3e\n",
+      static_cast<long long>(t.leaf_cells()), static_cast<long long>(max_leaves),
+      static_cast<long long>(r.steps), r.seconds, r.shape.l1, r.rel_volume_error(), r.shape.lo,
+      r.shape.hi - 1.0, r.total.worst_excess, r.worst_residual, r.total.divergence, r.total.clamped);
+  return r;
+}
+
+Run reversed_uniform(int level, double cfl = 0.5) {
+  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, false, false}, {8, level});
+  refine(t, level, level, [](double, double) { return false; });
+  return reversed(t, cfl);
+}
+
+void expect_conserved(const Run& r) {
+  EXPECT_LT(r.rel_volume_error(), 1e-12);
+  EXPECT_GE(r.shape.lo, -1e-12);
+  EXPECT_LE(r.shape.hi, 1.0 + 1e-12);
+  EXPECT_LT(r.total.worst_excess, 1e-12);
+  EXPECT_LT(r.worst_residual, 1e-14);
+}
+
+} // namespace
+
+// ---- inter-grid ---------------------------------------------------------------------------
+
+TEST(VofInterGrid, ChildrenKeepTheParentsVolumeAndBounds) {
+  // every 3 x 3 block of a circle's fractions on a 16 x 16 grid
+  const int n = 16, s = n;
+  std::vector<double> c(n * n);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      c[i + j * s] = circle_fraction((i + 0.5) / n, (j + 0.5) / n, 1.0 / n, 0.52, 0.47, 0.31);
+  int cut = 0;
+  for (int j = 1; j < n - 1; ++j)
+    for (int i = 1; i < n - 1; ++i) {
+      const double* p = &c[i + j * s];
+      double sum = 0.0;
+      for (int sy = -1; sy <= 1; sy += 2)
+        for (int sx = -1; sx <= 1; sx += 2) {
+          const double v = qf::vof::prolong_fraction(p, s, sx, sy);
+          EXPECT_GE(v, 0.0);
+          EXPECT_LE(v, 1.0);
+          sum += v;
+        }
+      EXPECT_NEAR(0.25 * sum, p[0], 1e-15);
+      cut += p[0] > 0.0 && p[0] < 1.0;
+    }
+  EXPECT_GT(cut, 20);
+}
+
+TEST(VofInterGrid, RefineThenCoarsenKeepsVolume) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1, false, false}, {8, 7});
+  refine(t, 5, 5, [](double, double) { return false; });
+  auto c = t.add_scalar("c", qf::vof::intergrid_fraction());
+  set_circle(t, c, {0.5, 0.5, 0.3});
+  std::vector<double> scratch;
+  const double v0 = qf::integral(t, c, scratch);
+  const auto before = leaf_values(t, c);
+  const auto blocks0 = t.leaves().size();
+  // refine a band crossing the interface twice (two levels: resolution jumps of 2 and 4)
+  refine(t, 5, 7, [](double x, double) { return x > 0.3 && x < 0.6; });
+  ASSERT_GT(t.leaves().size(), blocks0);
+  const double v1 = qf::integral(t, c, scratch);
+  EXPECT_NEAR(v1, v0, 1e-12 * v0);
+  double lo = 1.0, hi = 0.0;
+  for (const double v : leaf_values(t, c)) lo = std::min(lo, v), hi = std::max(hi, v);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 1.0);
+  // coarsen back, one level per call
+  for (int k = 0; k < 4; ++k)
+    t.adapt_cells([&](std::int32_t b, int, int) {
+      return t.level(b) > 5 ? qf::Decision::coarsen : qf::Decision::keep;
+    });
+  ASSERT_EQ(t.leaves().size(), blocks0);
+  EXPECT_NEAR(qf::integral(t, c, scratch), v0, 1e-12 * v0);
+  const auto after = leaf_values(t, c);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < after.size(); ++k) worst = std::max(worst, std::abs(after[k] - before[k]));
+  std::printf("refine and coarsen back: volume %.3e relative after refining, cells within %.3e\n",
+              std::abs(v1 - v0) / v0, worst);
+  EXPECT_LT(worst, 1e-14);
+}
+
+// ---- translation ----------------------------------------------------------------------------
+
+TEST(Vof, TranslatedDiskComesBack) {
+  // velocity (1, 1/2) for t = 2 in the periodic unit box: twice across in x, once in y
+  const int level = 6;
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1, true, true}, {8, level});
+  refine(t, level, level, [](double, double) { return false; });
+  auto c = t.add_scalar("c");
+  auto uf = t.add_face_vector("uf");
+  const int B = t.block_size();
+  for (const auto b : t.leaves()) {
+    for (int f = 0; f < B * (B + 1); ++f) t.face_x(uf, b)[f] = 1.0, t.face_y(uf, b)[f] = 0.5;
+  }
+  set_circle(t, c, {0.5, 0.5, 0.2}, 1.0);
+  const auto c0 = leaf_values(t, c);
+  qf::vof::PlicAdvection vof(t, c, uf);
+  const double v0 = vof.volume();
+  const int steps = static_cast<int>(std::ceil(2.0 / vof.max_dt(0.5)));
+  const double dt = 2.0 / steps;
+  double worst_residual = 0.0;
+  for (int n = 0; n < steps; ++n)
+    worst_residual = std::max(worst_residual, std::abs(vof.step(dt).residual()));
+  const auto s = compare(t, c, c0);
+  const double dv = std::abs(vof.volume() - v0) / v0;
+  std::printf(
+      "translation 64^2, %d steps: L1 %.4e (of volume %.4e), volume %.3e relative, c in [%.3e, 1 + %.3e], "
+      "divergence term %.3e\n",
+      steps, s.l1, v0, dv, s.lo, s.hi - 1.0, vof.total().divergence);
+  EXPECT_LT(dv, 1e-12);
+  EXPECT_GE(s.lo, -1e-12);
+  EXPECT_LE(s.hi, 1.0 + 1e-12);
+  EXPECT_LT(vof.total().worst_excess, 1e-12);
+  EXPECT_LT(worst_residual, 1e-14);
+  EXPECT_EQ(vof.total().divergence, 0.0); // uniform velocity: no correction at all
+  // measured 3.58e-4 (0.3% of the disk's volume) after 256 steps, at the scheme's 64^2
+  // resolution of the interface; the gate leaves about 3x
+  EXPECT_LT(s.l1, 1e-3);
+}
+
+// ---- the exact budget ------------------------------------------------------------------------
+
+TEST(Vof, BudgetWithOutflowAndDivergence) {
+  // a disk carried out of the closed unit box through its right side by u = 0.6 + 0.4 x,
+  // v = 0.2 y (div u = 0.6): the boundary and divergence terms are both large
+  const int level = 5;
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1, false, false}, {8, level});
+  refine(t, level, level, [](double, double) { return false; });
+  auto c = t.add_scalar("c");
+  auto uf = t.add_face_vector("uf");
+  const int B = t.block_size();
+  for (const auto b : t.leaves()) {
+    const double h = t.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) t.face_x(uf, b)[i + j * (B + 1)] = 0.6 + 0.4 * (t.x(b, i) - 0.5 * h);
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i) t.face_y(uf, b)[i + j * B] = 0.2 * (t.y(b, j) - 0.5 * h);
+  }
+  t.sync_faces(uf);
+  set_circle(t, c, {0.6, 0.45, 0.25});
+  qf::vof::PlicAdvection vof(t, c, uf);
+  const double v0 = vof.volume();
+  const double dt = vof.max_dt(0.5);
+  double worst_residual = 0.0;
+  for (int n = 0; n < 40; ++n) worst_residual = std::max(worst_residual, std::abs(vof.step(dt).residual()));
+  const auto& tot = vof.total();
+  const double dv = vof.volume() - v0;
+  std::printf(
+      "budget: volume %.6f -> %.6f, out %.6f, divergence term %.6f, clamped %.3e, residual %.3e / step, "
+      "%.3e total\n",
+      v0, vof.volume(), tot.boundary, tot.divergence, tot.clamped, worst_residual,
+      dv - (-tot.boundary + tot.divergence + tot.clamped));
+  EXPECT_GT(tot.boundary, 0.05);
+  EXPECT_GT(std::abs(tot.divergence), 0.01);
+  EXPECT_LT(worst_residual, 1e-15);
+  EXPECT_NEAR(dv, -tot.boundary + tot.divergence + tot.clamped, 1e-14);
+  EXPECT_NEAR(tot.change, dv, 1e-14);
+  EXPECT_LT(tot.worst_excess, 1e-12);
+}
+
+// ---- the reversed vortex -----------------------------------------------------------------------
+
+// Published (Gerris/Basilisk, tests/reference/README.md): L1 5.73e-2 (32^2), 9.88e-3 (64^2),
+// 1.22e-3 (128^2); adaptive 5.56e-2, 1.10e-2, 1.83e-3. Measured here, stepped as
+// Basilisk's reversed.c (velocity at the step's start, Courant number 1/2, steps spread
+// evenly to T): 5.85e-2, 1.011e-2, 1.115e-3 uniform; 5.85e-2, 1.046e-2, 1.071e-3 with
+// adapt_wavelet. The uniform gates are the issue's: at 32^2 the thin filament is
+// under-resolved and the error moves by +-3% with the step sizes alone (5.85e-2 to 6.20e-2
+// when the steps land on T/2 or T/4 as well; 6.0e-2 to 7.0e-2 for Courant numbers 0.45 and
+// 0.4: smaller steps mean more reconstructions, more error), so that gate has a 2.5%
+// margin only; 64^2 and 128^2 have 8% and 20%. Volume: measured 1e-14 to 6e-14 relative
+// (round-off over 900 to 3700 steps), bounds: no excursion beyond 2.2e-16 (clamped), the
+// budget closes to 4e-18 per step.
+TEST(VofReversed, Uniform32) {
+  const auto r = reversed_uniform(5);
+  expect_conserved(r);
+  EXPECT_LT(r.shape.l1, 6.0e-2);
+}
+
+TEST(VofReversed, Uniform64) {
+  const auto r = reversed_uniform(6);
+  expect_conserved(r);
+  EXPECT_LT(r.shape.l1, 1.1e-2);
+}
+
+TEST(VofReversed, Uniform128) {
+  const auto r = reversed_uniform(7);
+  expect_conserved(r);
+  EXPECT_LT(r.shape.l1, 1.4e-3);
+}
+
+TEST(VofReversed, AdaptiveBand) {
+  // level 6 on the left half of the box (where the circle starts and much of its path
+  // runs), level 5 on the right: the interface crosses the resolution jump at x = 0 all
+  // the way. Measured L1 5.45e-2: the coarse half holds the stretched filament at the
+  // resolution of the 32^2 case, whose gate this is.
+  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, false, false}, {8, 6});
+  refine(t, 5, 6, [](double x, double) { return x < 0.0; });
+  ASSERT_EQ(t.leaf_cells(), 32 * 16 + 64 * 32);
+  const auto r = reversed(t);
+  expect_conserved(r);
+  EXPECT_LT(r.shape.l1, 6.0e-2);
+}
+
+/// Wavelet adaptivity on c every step, tolerance 5e-3, levels max - 2 to max (the
+/// reference's adaptive case).
+Run reversed_wavelet(int max_level) {
+  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, false, false}, {8, max_level});
+  Adaptive a;
+  a.params.min_level = std::max(3, max_level - 2);
+  a.params.max_level = max_level;
+  const auto r = reversed(t, 0.5, &a);
+  expect_conserved(r);
+  // the finest level everywhere only while the filament is longest (at 32^2 and 64^2)
+  EXPECT_LT(t.leaf_cells(), std::int64_t(1) << (2 * max_level));
+  return r;
+}
+
+// Gates: the uniform ones at 32^2 and 128^2 (measured 5.85e-2, 1.071e-3), and the published
+// adaptive 1.10e-2 plus 10% at 64^2 (measured 1.046e-2).
+TEST(VofReversed, Wavelet32) { EXPECT_LT(reversed_wavelet(5).shape.l1, 6.0e-2); }
+TEST(VofReversed, Wavelet64) { EXPECT_LT(reversed_wavelet(6).shape.l1, 1.2e-2); }
+TEST(VofReversed, Wavelet128) { EXPECT_LT(reversed_wavelet(7).shape.l1, 1.4e-3); }
