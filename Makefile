@@ -35,6 +35,7 @@ bench: build
 	@$(BUILD)/benchmarks/bench_poisson --json out/bench/bench_poisson.json
 	@$(BUILD)/benchmarks/bench_viscosity --json out/bench/bench_viscosity.json
 	@$(BUILD)/benchmarks/bench_cavity --json out/bench/bench_cavity.json
+	@$(BUILD)/benchmarks/bench_vof --json out/bench/bench_vof.json
 	@$(BUILD)/benchmarks/bench_contact --json out/bench/bench_contact.json
 
 # ctest through the asan test preset: it carries the sanitizers' runtime options

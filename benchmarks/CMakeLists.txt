@@ -23,3 +23,7 @@ target_compile_definitions(bench_cavity PRIVATE QF_REFERENCE_DIR="${PROJECT_SOUR
 add_executable(bench_contact bench_contact.cpp)
 target_link_libraries(bench_contact PRIVATE quadflow::granular nlohmann_json::nlohmann_json
                                             $<BUILD_INTERFACE:quadflow_build_options>)
+
+add_executable(bench_vof bench_vof.cpp)
+target_link_libraries(bench_vof PRIVATE quadflow::quadflow nlohmann_json::nlohmann_json
+                                        $<BUILD_INTERFACE:quadflow_build_options>)

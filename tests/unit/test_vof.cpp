@@ -1,213 +1,51 @@
 // Split PLIC advection of a volume fraction: the fraction's inter-grid transfer, a disk
 // carried across a periodic box and back, the reversed vortex (Popinet's `reversed` case of
-// Gerris and Basilisk, tests/reference/README.md) on uniform grids and on a tree with
-// resolution jumps, and the exact volume budget with a boundary outflow and a divergent
-// velocity.
-#include <quadflow/adapt/wavelet.hpp>
+// Gerris and Basilisk, examples/reversed/reversed_case.hpp) on uniform grids and on a tree
+// with resolution jumps, and the exact volume budget with a boundary outflow and a
+// divergent velocity.
+#include "../../examples/reversed/reversed_case.hpp"
+
 #include <quadflow/tree/iterate.hpp>
-#include <quadflow/vof/geometry.hpp>
-#include <quadflow/vof/vof.hpp>
 
 #include "refine.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <functional>
 #include <vector>
 
 namespace {
 
-constexpr double pi = M_PI;
+using reversed::circle_fraction;
+using reversed::compare;
+using reversed::leaf_values;
+using reversed::set_circle;
 
-/// The fraction of the square cell of centre (x, y) and side h inside the circle of centre
-/// (X, Y) and radius R: cells cut by the circle are split `depth` times, and the smallest
-/// pieces take the area under the circle's tangent (error ~ (h / 2^depth)^3 / R per piece).
-double circle_fraction(double x, double y, double h, double X, double Y, double R, int depth = 6) {
-  const double d = std::hypot(x - X, y - Y);
-  if (d + 0.7072 * h < R) return 1.0;
-  if (d - 0.7072 * h > R) return 0.0;
-  if (depth == 0 || d == 0.0) return qf::vof::area({(x - X) / d, (y - Y) / d}, (R - d) / h);
-  double s = 0.0;
-  for (int q = 0; q < 4; ++q)
-    s += circle_fraction(x + (q % 2 - 0.5) * 0.5 * h, y + (q / 2 - 0.5) * 0.5 * h, 0.5 * h, X, Y, R,
-                         depth - 1);
-  return 0.25 * s;
-}
-
-struct Circle {
-  double X, Y, R;
-};
-
-/// c on the leaves: the circle's fractions; the periodic images too if `period` > 0
-void set_circle(qf::Tree& t, qf::Scalar c, Circle k, double period = 0.0) {
-  const int B = t.block_size();
-  for (const auto b : t.leaves())
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        double f = 0.0;
-        const int n = period > 0.0 ? 1 : 0;
-        for (int a = -n; a <= n; ++a)
-          for (int e = -n; e <= n; ++e)
-            f += circle_fraction(t.x(b, i), t.y(b, j), t.h(b), k.X + a * period, k.Y + e * period, k.R);
-        t.at(c, b, i, j) = std::min(f, 1.0);
-      }
-}
-
-/// A copy of the leaves' values of c.
-std::vector<double> leaf_values(const qf::Tree& t, qf::Scalar c) {
-  const int B = t.block_size();
-  std::vector<double> v;
-  for (const auto b : t.leaves())
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) v.push_back(t.at(c, b, i, j));
-  return v;
-}
-
-struct Shape {
-  double l1 = 0.0; ///< sum |c - c0| h^2
-  double lo = 1.0; ///< min c
-  double hi = 0.0; ///< max c
-};
-
-Shape compare(const qf::Tree& t, qf::Scalar c, const std::vector<double>& c0) {
-  const int B = t.block_size();
-  Shape s;
-  std::size_t n = 0;
-  for (const auto b : t.leaves()) {
-    const double h2 = t.h(b) * t.h(b);
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const double v = t.at(c, b, i, j);
-        s.l1 += std::abs(v - c0[n++]) * h2;
-        s.lo = std::min(s.lo, v);
-        s.hi = std::max(s.hi, v);
-      }
-  }
-  return s;
-}
-
-/// Face velocities from a streamfunction, u = -d psi / dy, v = d psi / dx (Basilisk's
-/// orientation), each face's as the difference of psi at its ends over h: the discrete
-/// divergence of every leaf cell is zero to round-off, across resolution jumps too.
-void from_streamfunction(qf::Tree& t, qf::FaceVector uf, const std::function<double(double, double)>& psi) {
-  const int B = t.block_size();
-  for (const auto b : t.leaves()) {
-    const double h = t.h(b);
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i <= B; ++i) {
-        const double x = t.x(b, i) - 0.5 * h, y = t.y(b, j);
-        t.face_x(uf, b)[i + j * (B + 1)] = -(psi(x, y + 0.5 * h) - psi(x, y - 0.5 * h)) / h;
-      }
-    for (int j = 0; j <= B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const double x = t.x(b, i), y = t.y(b, j) - 0.5 * h;
-        t.face_y(uf, b)[i + j * B] = (psi(x + 0.5 * h, y) - psi(x - 0.5 * h, y)) / h;
-      }
-  }
-  t.sync_faces(uf);
-}
-
-void scale_faces(qf::Tree& t, qf::FaceVector to, qf::FaceVector from, double s) {
-  const auto& a = t.data(from);
-  auto& r = t.data(to);
-  for (std::size_t k = 0; k < a.size(); ++k) r[k] = s * a[k];
-  t.sync_faces(to);
-}
-
-struct Run {
-  Shape shape;
-  double volume0 = 0.0, volume = 0.0;
-  double worst_residual = 0.0; ///< largest |budget residual| of a step
-  qf::vof::VolumeBudget total;
-  std::int64_t steps = 0;
-  std::int64_t max_leaf_cells = 0;
-  double seconds = 0.0;
-  double rel_volume_error() const { return std::abs(volume - volume0) / volume0; }
-};
-
-constexpr double T_reversed = 15.0;
-const Circle reversed_circle{-0.2, -0.236338, 0.2};
-
-/// Adaptivity of the reversed vortex: adapt_wavelet on c every step.
-struct Adaptive {
-  qf::WaveletParams params;
-  double tolerance = 5e-3;
-};
-
-/// The reversed vortex in [-0.5, 0.5]^2 on the tree t (leaves already made; refined on
-/// the circle first if `adaptive`): the circle of radius 0.2 at (-0.2, -0.236338),
-/// psi = -1.5 sin(2 pi t / T) sin(pi (x + 1/2)) sin(pi (y + 1/2)) / pi, T = 15, stepped as
-/// Basilisk's reversed.c. The L1 error is measured on the
-/// final tree against the circle's fractions on it.
-Run reversed(qf::Tree& t, double cfl = 0.5, const Adaptive* adaptive = nullptr) {
-  auto c = t.add_scalar("c", qf::vof::intergrid_fraction());
-  auto uf0 = t.add_face_vector("uf0");
-  auto uf = t.add_face_vector("uf");
-  const std::vector<qf::WaveletField> criterion{{c, adaptive ? adaptive->tolerance : 1.0}};
-  if (adaptive)
-    qf::adapt_wavelet_to(t, criterion, adaptive->params,
-                         [&](qf::Tree&) { set_circle(t, c, reversed_circle); });
-  else
-    set_circle(t, c, reversed_circle);
-  const auto psi = [](double x, double y) {
-    return -1.5 * std::sin(pi * (x + 0.5)) * std::sin(pi * (y + 0.5)) / pi;
-  };
-  from_streamfunction(t, uf0, psi);
-  qf::vof::PlicAdvection vof(t, c, uf);
-  Run r;
-  r.volume0 = vof.volume();
-  std::int64_t max_leaves = t.leaf_cells();
-  const auto start = std::chrono::steady_clock::now();
-  double time = 0.0;
-  while (time < T_reversed) {
-    if (adaptive) {
-      const auto a = qf::adapt_wavelet(t, criterion, adaptive->params);
-      if (a.refined + a.coarsened > 0) {
-        from_streamfunction(t, uf0, psi);
-        max_leaves = std::max(max_leaves, t.leaf_cells());
-      }
-    }
-    // Basilisk's stepping: the velocity at the step's start, dt for Courant number cfl
-    // (capped at T / 100 while the flow is at rest), spread evenly over the steps left to T
-    // (its dtnext)
-    scale_faces(t, uf, uf0, std::sin(2.0 * pi * time / T_reversed));
-    const double dt_max = std::min(vof.max_dt(cfl), T_reversed / 100);
-    const double dt = (T_reversed - time) / std::ceil((T_reversed - time) / dt_max * (1 - 1e-12));
-    const auto b = vof.step(dt);
-    r.worst_residual = std::max(r.worst_residual, std::abs(b.residual()));
-    time = std::abs(time + dt - T_reversed) < 1e-12 ? T_reversed : time + dt;
-  }
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  r.volume = vof.volume();
-  r.total = vof.total();
-  r.steps = vof.steps();
-  r.max_leaf_cells = max_leaves;
-  auto exact = t.add_scalar("c_exact");
-  set_circle(t, exact, reversed_circle);
-  r.shape = compare(t, c, leaf_values(t, exact));
+/// The reversed vortex on t, with its figures printed.
+reversed::Result run_reversed(qf::Tree& t, double cfl = 0.5, const reversed::Adaptive* adaptive = nullptr) {
+  const auto r = reversed::run(t, cfl, adaptive);
   std::printf(
-      "reversed: %lld leaf cells (at most %lld), %lld steps, %.2f s: L1 %.4e, volume %.3e relative, c in "
-      "[%.3e, 1 + %.3e], worst excess %.3e, budget residual %.3e, divergence term %.3e, clamped %.3e\n",
-      static_cast<long long>(t.leaf_cells()), static_cast<long long>(max_leaves),
-      static_cast<long long>(r.steps), r.seconds, r.shape.l1, r.rel_volume_error(), r.shape.lo,
-      r.shape.hi - 1.0, r.total.worst_excess, r.worst_residual, r.total.divergence, r.total.clamped);
+      "reversed: %lld leaf cells (at most %lld, mean %.0f), %lld steps, %.2f s: L1 %.4e, volume %.3e "
+      "relative, "
+      "c in [%.3e, 1 + %.3e], worst excess %.3e, budget residual %.3e, divergence term %.3e, clamped %.3e\n",
+      static_cast<long long>(r.leaves), static_cast<long long>(r.max_leaves), r.mean_leaves,
+      static_cast<long long>(r.steps), r.seconds, r.l1_error, r.volume_error, r.c_min, r.c_max - 1.0,
+      r.total.worst_excess, r.worst_residual, r.total.divergence, r.total.clamped);
   return r;
 }
 
-Run reversed_uniform(int level, double cfl = 0.5) {
-  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, false, false}, {8, level});
+reversed::Result reversed_uniform(int level, double cfl = 0.5) {
+  qf::Tree t(reversed::box(), {8, level});
   refine(t, level, level, [](double, double) { return false; });
-  return reversed(t, cfl);
+  return run_reversed(t, cfl);
 }
 
-void expect_conserved(const Run& r) {
-  EXPECT_LT(r.rel_volume_error(), 1e-12);
-  EXPECT_GE(r.shape.lo, -1e-12);
-  EXPECT_LE(r.shape.hi, 1.0 + 1e-12);
+void expect_conserved(const reversed::Result& r) {
+  EXPECT_LT(r.volume_error, 1e-12);
+  EXPECT_GE(r.c_min, -1e-12);
+  EXPECT_LE(r.c_max, 1.0 + 1e-12);
   EXPECT_LT(r.total.worst_excess, 1e-12);
   EXPECT_LT(r.worst_residual, 1e-14);
 }
@@ -369,19 +207,19 @@ TEST(Vof, BudgetWithOutflowAndDivergence) {
 TEST(VofReversed, Uniform32) {
   const auto r = reversed_uniform(5);
   expect_conserved(r);
-  EXPECT_LT(r.shape.l1, 6.0e-2);
+  EXPECT_LT(r.l1_error, 6.0e-2);
 }
 
 TEST(VofReversed, Uniform64) {
   const auto r = reversed_uniform(6);
   expect_conserved(r);
-  EXPECT_LT(r.shape.l1, 1.1e-2);
+  EXPECT_LT(r.l1_error, 1.1e-2);
 }
 
 TEST(VofReversed, Uniform128) {
   const auto r = reversed_uniform(7);
   expect_conserved(r);
-  EXPECT_LT(r.shape.l1, 1.4e-3);
+  EXPECT_LT(r.l1_error, 1.4e-3);
 }
 
 TEST(VofReversed, AdaptiveBand) {
@@ -389,22 +227,23 @@ TEST(VofReversed, AdaptiveBand) {
   // runs), level 5 on the right: the interface crosses the resolution jump at x = 0 all
   // the way. Measured L1 5.45e-2: the coarse half holds the stretched filament at the
   // resolution of the 32^2 case, whose gate this is.
-  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, false, false}, {8, 6});
+  qf::Tree t(reversed::box(), {8, 6});
   refine(t, 5, 6, [](double x, double) { return x < 0.0; });
   ASSERT_EQ(t.leaf_cells(), 32 * 16 + 64 * 32);
-  const auto r = reversed(t);
+  const auto r = run_reversed(t);
   expect_conserved(r);
-  EXPECT_LT(r.shape.l1, 6.0e-2);
+  EXPECT_LT(r.l1_error, 6.0e-2);
 }
 
 /// Wavelet adaptivity on c every step, tolerance 5e-3, levels max - 2 to max (the
 /// reference's adaptive case).
-Run reversed_wavelet(int max_level) {
-  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1, false, false}, {8, max_level});
-  Adaptive a;
+reversed::Result reversed_wavelet(int max_level) {
+  qf::Tree t(reversed::box(), {8, max_level});
+  reversed::Adaptive a;
+  a.tolerance = 5e-3;
   a.params.min_level = std::max(3, max_level - 2);
   a.params.max_level = max_level;
-  const auto r = reversed(t, 0.5, &a);
+  const auto r = run_reversed(t, 0.5, &a);
   expect_conserved(r);
   // the finest level everywhere only while the filament is longest (at 32^2 and 64^2)
   EXPECT_LT(t.leaf_cells(), std::int64_t(1) << (2 * max_level));
@@ -413,6 +252,6 @@ Run reversed_wavelet(int max_level) {
 
 // Gates: the uniform ones at 32^2 and 128^2 (measured 5.85e-2, 1.071e-3), and the published
 // adaptive 1.10e-2 plus 10% at 64^2 (measured 1.046e-2).
-TEST(VofReversed, Wavelet32) { EXPECT_LT(reversed_wavelet(5).shape.l1, 6.0e-2); }
-TEST(VofReversed, Wavelet64) { EXPECT_LT(reversed_wavelet(6).shape.l1, 1.2e-2); }
-TEST(VofReversed, Wavelet128) { EXPECT_LT(reversed_wavelet(7).shape.l1, 1.4e-3); }
+TEST(VofReversed, Wavelet32) { EXPECT_LT(reversed_wavelet(5).l1_error, 6.0e-2); }
+TEST(VofReversed, Wavelet64) { EXPECT_LT(reversed_wavelet(6).l1_error, 1.2e-2); }
+TEST(VofReversed, Wavelet128) { EXPECT_LT(reversed_wavelet(7).l1_error, 1.4e-3); }
