@@ -405,9 +405,6 @@ TEST(VofSegment, RandomLinesAgreeWithClipping) {
     if (on_line.size() == 2) {
       const double length = std::hypot(on_line[1].x - on_line[0].x, on_line[1].y - on_line[0].y);
       const double dl = std::abs(qf::vof::interface_length(m, alpha) - length);
-      if (dl > 2e-15)
-        std::printf("DBG m %.17g %.17g alpha %.17g len %.17g clip %.17g\n", m.x, m.y, alpha,
-                    qf::vof::interface_length(m, alpha), length);
       worst_length = std::max(worst_length, dl);
     }
     Vec2 centroid{0, 0};
