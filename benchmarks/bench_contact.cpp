@@ -2,15 +2,12 @@
 //
 //   build/benchmarks/bench_contact [--json FILE] [--threads N] [--steps N] [--full]
 //
-// A box of width W (W = 30 d; with --full also W = 90 d) filled to a height about W with
+// The discrete silo's pile before its outlet opens (granular/contact/silo.hpp,
+// deposit_pile): a box of width W (W = 30 d; with --full also W = 90 d) filled to H = W with
 // polydisperse disks (d uniform in [0.8, 1.2] d, (d_max - d_min)/d = 0.4), mass = area,
-// mu = 0.5 on grains and walls. Preparation (not timed): a staggered loose lattice falls with
-// e = 0 (so that it comes to rest in finite time) at dt = 1e-3 sqrt(d/g), its velocities
-// damped by a factor 0.999 per step (a quench: terminal speed about sqrt(g d), so the landing
-// impacts stay gentle: the loose solver of this phase, tol 1e-3 and cap 300, then leaves
-// overlaps below 1e-4 d), then settles undamped at tol 1e-4, cap 1000, for 3000 steps or
-// until its kinetic energy is below 1e-8 n m g d. The same dt throughout: resting gaps
-// depend on it (solver.hpp).
+// mu = 0.5 on grains and walls, deposited under gravity from a random loose state at
+// dt = 1e-3 sqrt(d/g) (damped fall with e = 0, the grains above H removed, damped settling
+// until at rest). Not timed.
 // Timed: `steps` steps (default 2000) of the settled pile with the silo's law, e = 0.5,
 // dt = 1e-3, relative impulse change <= 1e-4 checked every 10 sweeps, cap 1000 sweeps.
 // Per case: grains, mean candidate contacts, steps, seconds, mean sweeps per step, the
@@ -18,7 +15,7 @@
 // threads. A run whose cap-hit fraction exceeds 1 % is not converged and is flagged.
 #include "arguments.hpp"
 
-#include <granular/contact/system.hpp>
+#include <granular/contact/silo.hpp>
 
 #include <nlohmann/json.hpp>
 #include <omp.h>
@@ -28,7 +25,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -46,48 +42,22 @@ struct Result {
 };
 
 Result run(const std::string& name, double W, int steps) {
-  const auto t0 = std::chrono::steady_clock::now();
+  PileSpec spec;
+  spec.W = W, spec.H = W;
+  DepositionStats dep;
+  const Pile pile = deposit_pile(spec, DepositionControl{}, &dep);
+  std::fprintf(stderr, "bench_contact: %s prepared in %.1f s (fall %.1f s, settling %.1f s)%s\n",
+               name.c_str(), dep.seconds, dep.fall_seconds, dep.seconds - dep.fall_seconds,
+               dep.settled ? "" : (", NOT SETTLED: " + dep.failure).c_str());
+  const double prep_seconds = dep.seconds;
   Params p;
-  p.dt = 1e-3;
-  p.mu = 0.5;
-  p.e = 0.0;
-  p.alert = 0.2;
-  p.solver.tol = 1e-3;
+  p.dt = spec.dt;
+  p.mu = spec.mu;
+  p.alert = spec.alert;
+  p.solver.tol = 1e-4;
   p.solver.check_every = 10;
-  p.solver.max_sweeps = 300;
-  System s(p);
-  const double H = W; // fill height
-  s.add_wall(Segment{0, 0, W, 0});
-  s.add_wall(Segment{0, -1, 0, 4 * H});
-  s.add_wall(Segment{W, -1, W, 4 * H});
-  std::mt19937_64 rng(2024);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  // rows of spacing 1.21 > d_max, every other one shifted by 0.605: the last grain of a
-  // shifted row, centre 0.61 + 1.21 (per_row - 1) + 0.605, radius <= 0.6, stays inside W
-  const int per_row = static_cast<int>((W - 1.815) / 1.21) + 1;
-  // as many grains as fill W x H at a packing fraction 0.82 (mean grain area 0.796 d^2)
-  const int n = static_cast<int>(0.82 * W * H / 0.796);
-  for (int k = 0; k < n; ++k) {
-    const double d = 0.8 + 0.4 * U(rng);
-    const int row = k / per_row, col = k % per_row;
-    const auto id =
-        s.add_disk(0.61 + 1.21 * col + (row % 2) * 0.605, 0.61 + 1.05 * row, d / 2, M_PI / 4 * d * d);
-    s.disks().vx[s.index_of(id)] = 0.2 * (U(rng) - 0.5);
-  }
-  // the column shrinks by about 0.23 H at the terminal speed ~1: 0.23 H + 5 time units
-  const int prep = static_cast<int>(std::ceil((0.23 * H + 5) / p.dt));
-  Disks& d = s.disks();
-  for (int k = 0; k < prep; ++k) {
-    s.step();
-    for (std::size_t i = 0; i < d.size(); ++i) d.vx[i] *= 0.999, d.vy[i] *= 0.999, d.omega[i] *= 0.999;
-  }
-  const double fall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  s.params().solver.tol = 1e-4;
-  s.params().solver.max_sweeps = 1000;
-  for (int k = 0; k < 3000 && s.kinetic_energy() > 1e-8 * n; ++k) s.step();
-  const double prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::fprintf(stderr, "bench_contact: %s prepared in %.1f s (fall %.1f s, settle %.1f s)\n", name.c_str(),
-               prep_seconds, fall_seconds, prep_seconds - fall_seconds);
+  p.solver.max_sweeps = 1000;
+  System s = load_pile(pile, p);
 
   s.params().e = 0.5;
   long sweeps = 0, contacts = 0;

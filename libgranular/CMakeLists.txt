@@ -2,9 +2,12 @@
 # Contact Dynamics reference (independent of the tree).
 add_library(granular
   src/granular.cpp
+  src/discharge.cpp
   src/contact/detection.cpp
   src/contact/solver.cpp
   src/contact/system.cpp
+  src/contact/silo.cpp
+  src/contact/coarse_grain.cpp
 )
 add_library(quadflow::granular ALIAS granular)
 set_target_properties(granular PROPERTIES EXPORT_NAME granular OUTPUT_NAME quadflow_granular)

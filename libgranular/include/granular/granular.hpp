@@ -5,11 +5,14 @@
 
 #include <quadflow/quadflow.hpp>
 
+#include "contact/coarse_grain.hpp"
 #include "contact/detection.hpp"
 #include "contact/disks.hpp"
+#include "contact/silo.hpp"
 #include "contact/solver.hpp"
 #include "contact/system.hpp"
 #include "contact/walls.hpp"
+#include "discharge.hpp"
 
 namespace granular {
 /// the version of the compiled library (the same as quadflow's)

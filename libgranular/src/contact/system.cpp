@@ -91,6 +91,28 @@ void System::rebuild() {
   ++rebuilds_;
 }
 
+std::vector<KeyedImpulse> System::impulses() const {
+  std::vector<KeyedImpulse> out;
+  for (const Contact& c : contacts_)
+    if (c.pn != 0.0 || c.pt != 0.0) out.push_back({c.key, c.pn, c.pt});
+  std::sort(out.begin(), out.end(),
+            [](const KeyedImpulse& a, const KeyedImpulse& b) { return a.key < b.key; });
+  return out;
+}
+
+void System::set_impulses(std::vector<KeyedImpulse> impulses) {
+  std::sort(impulses.begin(), impulses.end(),
+            [](const KeyedImpulse& a, const KeyedImpulse& b) { return a.key < b.key; });
+  contacts_.clear(); // nothing to carry over by key: the given impulses replace them
+  rebuild();
+  for (Contact& c : contacts_) {
+    const auto it = std::lower_bound(impulses.begin(), impulses.end(), c.key,
+                                     [](const KeyedImpulse& s, std::uint64_t key) { return s.key < key; });
+    c.pn = c.pt = 0.0;
+    if (it != impulses.end() && it->key == c.key) c.pn = it->pn, c.pt = it->pt;
+  }
+}
+
 ContactStats System::step() {
   const Params& p = params_;
   const double h = p.dt, theta = p.theta;

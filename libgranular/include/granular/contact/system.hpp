@@ -60,6 +60,13 @@ struct Force {
   double fx = 0.0, fy = 0.0;
 };
 
+/// A contact's impulses under its stable key (contact_key or wall_key): the warm start a
+/// saved state carries.
+struct KeyedImpulse {
+  std::uint64_t key;
+  double pn, pt;
+};
+
 class System {
 public:
   static constexpr std::size_t npos = std::numeric_limits<std::size_t>::max();
@@ -72,6 +79,12 @@ public:
   std::size_t add_wall(const Segment& s, WallVelocity v = {});
   /// Change a wall's velocity (from the next step).
   void set_wall_velocity(std::size_t w, WallVelocity v) { wall_v_.at(w) = v; }
+  /// Move or reshape wall w (the candidate list is rebuilt next step; the wall's contacts
+  /// keep their keys, so a contact that persists keeps its impulse).
+  void set_wall(std::size_t w, const Segment& s) {
+    walls_.at(w) = s;
+    need_rebuild_ = true;
+  }
 
   /// One Moreau-Jean step; the statistics are returned, never printed.
   ContactStats step();
@@ -91,6 +104,13 @@ public:
 
   /// Force a rebuild of the candidate list at the next step.
   void invalidate() { need_rebuild_ = true; }
+
+  /// The non-zero impulses of the current candidates, by key (sorted by key).
+  std::vector<KeyedImpulse> impulses() const;
+  /// Rebuild the candidate list now and give each candidate the impulses stored under its
+  /// key (zero if absent): the warm start of the next step, as if the state had been
+  /// stepped to here (a saved pile reloaded, or walls changed and impulses carried over).
+  void set_impulses(std::vector<KeyedImpulse> impulses);
 
   const Disks& disks() const { return disks_; }
   /// The disks' values may be changed between steps (not their number).

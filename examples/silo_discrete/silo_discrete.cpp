@@ -1,0 +1,530 @@
+// silo_discrete: the discrete reference silo, rigid disks by Contact Dynamics.
+//
+// A flat-bottomed 2D silo of width W, filled to H with polydisperse rigid disks (diameters
+// uniform in [0.8, 1.2] d: (d_max - d_min)/d = 0.4 about the mean d) by deposition under
+// gravity from a random loose state; Coulomb friction mu_c and Newton restitution e on
+// grains and walls alike (smooth walls). At t = 0 an outlet of width L opens in the middle
+// of the bottom; the grains fall out and are removed once their centres are 2 d below it.
+// Units d = g = 1 (the grains' material density 1): lengths in d, times in sqrt(d/g).
+// The module and the deposition protocol: docs/contact.md, granular/contact/silo.hpp.
+//
+// Expected: after a short start the silo empties at a constant rate (Beverloo: the rate
+// depends on the outlet, not on the fill height), Qbar ~ C (L/d - k)^(3/2) in 2D; the
+// flow stops when the heaps on both sides of the outlet reach their angle of repose, so a
+// fraction of the grains stays (the evacuated fraction at T0 below 1). A small outlet
+// (a few d) clogs: an arch spans it, the program says so (summary "clogged": true) instead
+// of taking the stop for the end.
+//
+//   build/examples/silo_discrete --out DIR [--W 90] [--H 90] [--L 14.0625] [--end T]
+//       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
+//       [--fields 1,10] [--threads N]
+//
+// Before the outlet opens the settled pile is checked: the forces of the grains on the
+// bottom and the walls, averaged over windows of 100 steps, must balance its weight to
+// 1e-3 (exit 2 otherwise, as for a deposition that does not come to rest). With --cache
+// DIR the settled pile is kept in DIR under a name made of W, H, seed, polydispersity,
+// mu_c and dt, and a later run with the same values (another outlet, another e) starts
+// from it. Discharge measures (MISSION.md): Qbar counted in bulk area (grain area over
+// the initial packing fraction phi = grain area / (W H)) and in grain area, T0,
+// evacuated fractions.
+//
+// Writes into DIR: discharge.csv (t, V_over_V0, rate, rate_grain_area, grains_in_silo,
+// removed), summary.json (the measures, the costs, the resolved parameters),
+// free_surfaces.csv (t_over_T0, t, x, h: the pile's top per 1 d column, at t/T0 = 0, 0.05,
+// 0.1, 0.15, 0.25, ..., 0.65 and at the end), grains_*.csv (x, y, r, vx, vy, stripe: the
+// band of initial height, H/10 each, at t/T0 = 0, 0.25, 0.5, 1 and at the end),
+// fields_tT.csv (squares of 2 d: x, y, phi, u, v, p), pressure7_tT.csv (squares of 7 d
+// centred on the outlet axis: x, y, p, p_over_rho_g_H) and profiles_tT.csv (along S1:
+// y = 10, S2: y = 40, H1: x = W/2; u, v normalised by their maxima, p by phi g H), all
+// averaged over t +- 1 for each T of --fields. Pressures in rho_grain g d.
+// Bad input: one line naming the parameter, exit 1, nothing written. A failed deposition,
+// a pile out of balance or a broken run (overlaps above 1e-2 d, non-finite state): a
+// message and exit 2.
+#include <granular/contact/coarse_grain.hpp>
+#include <granular/contact/silo.hpp>
+#include <granular/discharge.hpp>
+
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace granular::contact;
+constexpr double pi = 3.14159265358979323846;
+
+bool number(const char* text, double& out) {
+  char* end = nullptr;
+  out = std::strtod(text, &end);
+  return end != text && *end == '\0' && std::isfinite(out);
+}
+
+struct Settings {
+  double W = 90.0, H = 90.0, L = 14.0625;
+  double end = 0.0; ///< 0: to 1.5 T0 (or empty, stopped, clogged)
+  std::uint64_t seed = 1;
+  double mu = 0.5, e = 0.5, dt = 1e-3, clog_time = 20.0;
+  int threads = 1;
+  std::vector<double> fields = {1.0, 10.0};
+  std::string out, cache;
+};
+
+/// The pile's top per column of 1 d: the highest y + r of the grains with centres in the
+/// silo (y >= 0) and in the column (0 where there is none).
+std::vector<double> free_surface(const System& s, double W) {
+  const auto n = static_cast<std::size_t>(std::ceil(W - 1e-9));
+  std::vector<double> h(n, 0.0);
+  const Disks& d = s.disks();
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    if (d.y[k] < 0.0) continue;
+    const auto c = std::min(n - 1, static_cast<std::size_t>(std::max(0.0, d.x[k])));
+    h[c] = std::max(h[c], d.y[k] + d.r[k]);
+  }
+  return h;
+}
+
+/// A grain as a snapshot keeps it.
+struct Dot {
+  float x, y, r, vx, vy;
+  std::uint32_t id;
+};
+
+std::vector<Dot> dots(const System& s) {
+  const Disks& d = s.disks();
+  std::vector<Dot> out(d.size());
+  for (std::size_t k = 0; k < d.size(); ++k)
+    out[k] = {static_cast<float>(d.x[k]),  static_cast<float>(d.y[k]),  static_cast<float>(d.r[k]),
+              static_cast<float>(d.vx[k]), static_cast<float>(d.vy[k]), d.id[k]};
+  return out;
+}
+
+/// The fields of one instant: a 2 d grid from x = 0 and a 7 d grid centred on x = W/2,
+/// sampled every 10 steps over [T - 1, T + 1].
+struct FieldWindow {
+  double T;
+  CoarseGrainer fine, coarse;
+};
+
+FieldWindow make_window(double T, double W, double top) {
+  const int ny2 = static_cast<int>(std::ceil(top / 2.0)), nx2 = static_cast<int>(std::ceil(W / 2.0));
+  const double x7 = W / 2 - 3.5 - 7.0 * std::ceil((W / 2 - 3.5) / 7.0);
+  const int nx7 = static_cast<int>(std::ceil((W - x7) / 7.0)), ny7 = static_cast<int>(std::ceil(top / 7.0));
+  return {T, CoarseGrainer(0.0, 0.0, 2.0, nx2, ny2, 0.0, W, 0.0),
+          CoarseGrainer(x7, 0.0, 7.0, nx7, ny7, 0.0, W, 0.0)};
+}
+
+std::string fmt_time(double T) {
+  std::ostringstream o;
+  o << T;
+  return o.str();
+}
+
+int fail(const std::string& what) {
+  std::fprintf(stderr, "silo_discrete: %s\n", what.c_str());
+  return 2;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  Settings s;
+  const char* allowed = "--W W, --H H, --L L, --out DIR, --end T, --seed N, --cache DIR, --mu-c MU, --e E, "
+                        "--dt DT, --clog-time T, --fields T1,T2,..., --threads N";
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    const bool has_value = a + 1 < argc;
+    double v = 0.0;
+    auto bad = [&](const char* range) {
+      std::fprintf(stderr, "silo_discrete: %s %s: must be %s\n", arg.c_str(), argv[a], range);
+      return 1;
+    };
+    if (!has_value) {
+      std::fprintf(stderr, "silo_discrete: '%s': unknown or without its value (allowed: %s)\n", arg.c_str(),
+                   allowed);
+      return 1;
+    }
+    if (arg == "--W" || arg == "--H") {
+      if (!number(argv[++a], v) || v < 5.0 || v > 1000.0)
+        return bad("a number of grain diameters in [5, 1000]");
+      (arg == "--W" ? s.W : s.H) = v;
+    } else if (arg == "--L") {
+      if (!number(argv[++a], v) || v <= 0.0 || v > 1000.0)
+        return bad("a number of grain diameters in (0, W)");
+      s.L = v;
+    } else if (arg == "--end") {
+      if (!number(argv[++a], v) || v <= 0.0 || v > 1e4) return bad("a time in (0, 10000] sqrt(d/g)");
+      s.end = v;
+    } else if (arg == "--seed") {
+      if (!number(argv[++a], v) || v < 0 || v != std::floor(v) || v > 4e9)
+        return bad("a whole number in [0, 4e9]");
+      s.seed = static_cast<std::uint64_t>(v);
+    } else if (arg == "--mu-c") {
+      if (!number(argv[++a], v) || v < 0.0 || v > 10.0) return bad("a friction coefficient in [0, 10]");
+      s.mu = v;
+    } else if (arg == "--e") {
+      if (!number(argv[++a], v) || v < 0.0 || v > 1.0) return bad("a restitution coefficient in [0, 1]");
+      s.e = v;
+    } else if (arg == "--dt") {
+      if (!number(argv[++a], v) || v <= 0.0 || v > 1e-2) return bad("a time step in (0, 0.01] sqrt(d/g)");
+      s.dt = v;
+    } else if (arg == "--clog-time") {
+      if (!number(argv[++a], v) || v <= 0.0 || v > 1e4) return bad("a time in (0, 10000] sqrt(d/g)");
+      s.clog_time = v;
+    } else if (arg == "--threads") {
+      if (!number(argv[++a], v) || v < 1 || v > 1024 || v != std::floor(v))
+        return bad("a whole number in [1, 1024]");
+      s.threads = static_cast<int>(v);
+    } else if (arg == "--fields") {
+      s.fields.clear();
+      std::stringstream list(argv[++a]);
+      std::string item;
+      while (std::getline(list, item, ','))
+        if (!number(item.c_str(), v) || v < 0.0 || v > 1e4)
+          return bad("a comma-separated list of times in [0, 10000]");
+        else
+          s.fields.push_back(v);
+      if (s.fields.empty()) return bad("a comma-separated list of times in [0, 10000]");
+    } else if (arg == "--out") {
+      s.out = argv[++a];
+    } else if (arg == "--cache") {
+      s.cache = argv[++a];
+    } else {
+      std::fprintf(stderr, "silo_discrete: unknown argument '%s' (allowed: %s)\n", arg.c_str(), allowed);
+      return 1;
+    }
+  }
+  if (s.out.empty()) {
+    std::fprintf(stderr, "silo_discrete: --out DIR is required\n");
+    return 1;
+  }
+  if (!(s.L < s.W - 2.0)) {
+    std::fprintf(stderr, "silo_discrete: --L %g: must be below W - 2 = %g (a bottom on both sides)\n", s.L,
+                 s.W - 2.0);
+    return 1;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(s.out, ec);
+  if (ec || !std::filesystem::is_directory(s.out)) {
+    std::fprintf(stderr, "silo_discrete: --out %s: cannot make that directory\n", s.out.c_str());
+    return 1;
+  }
+  if (!s.cache.empty()) {
+    std::filesystem::create_directories(s.cache, ec);
+    if (ec || !std::filesystem::is_directory(s.cache)) {
+      std::fprintf(stderr, "silo_discrete: --cache %s: cannot make that directory\n", s.cache.c_str());
+      return 1;
+    }
+  }
+  omp_set_num_threads(s.threads);
+
+  // the pile: from the cache, or deposited (and cached)
+  PileSpec spec;
+  spec.W = s.W, spec.H = s.H, spec.seed = s.seed, spec.mu = s.mu, spec.dt = s.dt;
+  const std::string cache_file = s.cache.empty() ? "" : s.cache + "/" + pile_cache_name(spec);
+  std::optional<Pile> pile = cache_file.empty() ? std::nullopt : read_pile(cache_file, spec);
+  const bool cache_hit = pile.has_value();
+  DepositionStats dep;
+  if (!pile) {
+    DepositionControl control;
+    control.progress = [](const char* phase, double t, std::size_t n, double ke) {
+      std::fprintf(stderr, "\rdeposition: %-6s t %7.1f  grains %6zu  kinetic energy per grain %.2e   ", phase,
+                   t, n, ke);
+    };
+    pile = deposit_pile(spec, control, &dep);
+    std::fprintf(stderr, "\n");
+    if (!dep.settled) return fail("the deposition failed: " + dep.failure);
+    if (!cache_file.empty() && !write_pile(cache_file, spec, *pile))
+      std::fprintf(stderr, "silo_discrete: warning: cannot write the cache file %s\n", cache_file.c_str());
+  }
+  const double phi = pile->packing_fraction();
+  double top_centre = 0.0;
+  for (const Grain& g : pile->grains) top_centre = std::max(top_centre, g.y);
+
+  Params p;
+  p.dt = s.dt;
+  p.mu = s.mu;
+  p.e = s.e;
+  p.alert = spec.alert;
+  p.solver.tol = 1e-4;
+  p.solver.check_every = 10;
+  p.solver.max_sweeps = 1000;
+  System sys = load_pile(*pile, p);
+
+  // the settled pile carries its weight on the walls (with the run's law and solver)
+  const BalanceStats balance = static_balance(sys, 4, 100);
+  std::fprintf(stderr, "static balance: %.2e (windows of 100 steps), %.2e per step, largest speed %.1e\n",
+               balance.max_error, balance.max_step_error, balance.max_speed);
+  if (!(balance.max_error <= 1e-3))
+    return fail("the settled pile is not in balance: the walls carry its weight to " +
+                std::to_string(balance.max_error) + " > 1e-3 (not settled, or the solver not converged)");
+
+  // stripes: the band of initial height, H/10 each
+  std::vector<int> stripe(pile->grains.size());
+  for (std::size_t k = 0; k < pile->grains.size(); ++k)
+    stripe[k] = std::clamp(static_cast<int>(std::floor(10.0 * pile->grains[k].y / s.H)), 0, 9);
+
+  open_outlet(sys, s.W, s.L);
+  DischargeSpec ds;
+  ds.L = s.L, ds.end = s.end, ds.clog_time = s.clog_time;
+
+  // what the observer keeps
+  const double surface_every = 0.25, snapshot_every = 1.0;
+  std::vector<std::pair<double, std::vector<double>>> surfaces{{0.0, free_surface(sys, s.W)}};
+  std::vector<std::pair<double, std::vector<Dot>>> snapshots{{0.0, dots(sys)}};
+  std::vector<FieldWindow> windows;
+  for (double T : s.fields) windows.push_back(make_window(T, s.W, s.H + 2.0));
+  const long surface_steps = std::lround(surface_every / s.dt),
+             snapshot_steps = std::lround(snapshot_every / s.dt);
+  long step = 0;
+  double progress_t = 0.0;
+  bool broken = false;
+  std::string broken_why;
+  const auto t_start = std::chrono::steady_clock::now();
+  auto observe = [&](const System& st, double t) {
+    ++step;
+    if (step % surface_steps == 0) surfaces.push_back({t, free_surface(st, s.W)});
+    if (step % snapshot_steps == 0) snapshots.push_back({t, dots(st)});
+    if (step % 10 == 0)
+      for (FieldWindow& w : windows)
+        if (std::abs(t - w.T) <= 1.0 + 1e-9) w.fine.add(st), w.coarse.add(st);
+    if (t >= progress_t) {
+      progress_t += 1.0;
+      double a = 0.0;
+      std::size_t in = 0;
+      for (std::size_t k = 0; k < st.disks().size(); ++k)
+        if (st.disks().y[k] >= 0.0) a += pi * st.disks().r[k] * st.disks().r[k], ++in;
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      std::fprintf(stderr, "\rdischarge: t %7.1f  V/V0 %.3f  grains in the silo %6zu  %.0f s   ", t,
+                   a / (phi * s.W * s.H), in, secs);
+      for (std::size_t k = 0; k < st.disks().size(); ++k)
+        if (!std::isfinite(st.disks().x[k]) || !std::isfinite(st.disks().y[k])) {
+          broken = true;
+          broken_why = "a grain's position is not finite";
+        }
+    }
+  };
+  const DischargeRun run = discharge(sys, s.W, ds, observe);
+  std::fprintf(stderr, "\n");
+  if (broken) return fail("the run failed: " + broken_why);
+  if (run.max_interpenetration > 1e-2)
+    return fail("the run failed: interpenetration " + std::to_string(run.max_interpenetration) +
+                " d > 1e-2 d");
+
+  // measures: V/V0 is the same in grain and bulk area; rates in bulk area (V0 = W H)
+  std::vector<double> v(run.t.size());
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = run.area[k] / run.V0;
+  const double V0_bulk = run.V0 / phi;
+  const granular::DischargeMeasures m = granular::measure_discharge(run.t, v, V0_bulk);
+  const bool has_T0 = std::isfinite(m.T0) && !(run.clogged && m.T0 > run.t_last_outflow);
+  const double T0 = has_T0 ? m.T0 : granular::DischargeMeasures::nan;
+
+  // discharge.csv: the rate centred over 1 time unit
+  {
+    std::ofstream f(s.out + "/discharge.csv");
+    f << "t,V_over_V0,rate,rate_grain_area,grains_in_silo,removed\n";
+    for (std::size_t k = 0; k < run.t.size(); ++k) {
+      const double t = run.t[k];
+      const double ta = std::max(run.t.front(), t - 0.5), tb = std::min(run.t.back(), t + 0.5);
+      const double rate =
+          tb > ta ? (granular::interpolate(run.t, v, ta) - granular::interpolate(run.t, v, tb)) / (tb - ta)
+                  : 0.0;
+      f << t << "," << v[k] << "," << rate * V0_bulk << "," << rate * run.V0 << "," << run.in_silo[k] << ","
+        << run.removed[k] << "\n";
+    }
+    if (!f) return fail("cannot write into " + s.out);
+  }
+
+  // instants relative to T0 (or to the run's end when there is no T0)
+  const double scale = has_T0 ? T0 : run.t_end;
+  auto nearest = [](const auto& series, double t) {
+    std::size_t best = 0;
+    for (std::size_t k = 0; k < series.size(); ++k)
+      if (std::abs(series[k].first - t) < std::abs(series[best].first - t)) best = k;
+    return best;
+  };
+  {
+    std::ofstream f(s.out + "/free_surfaces.csv");
+    f << "t_over_T0,t,x,h\n";
+    std::vector<double> fractions = {0, 0.05, 0.1, 0.15, 0.25, 0.35, 0.45, 0.55, 0.65};
+    std::vector<std::size_t> picked;
+    for (double q : fractions) picked.push_back(nearest(surfaces, q * scale));
+    picked.push_back(surfaces.size() - 1);
+    for (std::size_t k : picked) {
+      const auto& [t, h] = surfaces[k];
+      for (std::size_t c = 0; c < h.size(); ++c)
+        f << (has_T0 ? t / T0 : granular::DischargeMeasures::nan) << "," << t << "," << c + 0.5 << "," << h[c]
+          << "\n";
+    }
+    if (!f) return fail("cannot write into " + s.out);
+  }
+  nlohmann::json snap_list = nlohmann::json::array();
+  {
+    std::vector<std::pair<std::string, std::size_t>> picked;
+    for (double q : {0.0, 0.25, 0.5, 1.0}) {
+      std::ostringstream name;
+      name << "grains_" << (has_T0 ? "tT0_" : "tend_") << q << ".csv";
+      picked.push_back({name.str(), nearest(snapshots, q * scale)});
+    }
+    picked.push_back({"grains_end.csv", snapshots.size() - 1});
+    for (const auto& [name, k] : picked) {
+      std::ofstream f(s.out + "/" + name);
+      f << "x,y,r,vx,vy,stripe\n";
+      for (const Dot& g : snapshots[k].second)
+        f << g.x << "," << g.y << "," << g.r << "," << g.vx << "," << g.vy << "," << stripe[g.id] << "\n";
+      if (!f) return fail("cannot write into " + s.out);
+      const double t = snapshots[k].first;
+      snap_list.push_back(
+          {{"file", name}, {"t", t}, {"t_over_T0", has_T0 ? t / T0 : granular::DischargeMeasures::nan}});
+    }
+  }
+  nlohmann::json field_list = nlohmann::json::array();
+  for (const FieldWindow& w : windows) {
+    if (w.fine.samples() == 0) continue;
+    const std::string tag = fmt_time(w.T);
+    const auto fine = w.fine.cells(), coarse = w.coarse.cells();
+    const double rho_g_H = phi * s.H; // the bulk's hydrostatic pressure at the bottom
+    {
+      std::ofstream f(s.out + "/fields_t" + tag + ".csv");
+      f << "x,y,phi,u,v,p\n";
+      for (const CoarseCell& c : fine)
+        f << c.x << "," << c.y << "," << c.phi << "," << c.u << "," << c.v << "," << c.p() << "\n";
+      if (!f) return fail("cannot write into " + s.out);
+    }
+    {
+      std::ofstream f(s.out + "/pressure7_t" + tag + ".csv");
+      f << "x,y,p,p_over_rho_g_H\n";
+      for (const CoarseCell& c : coarse)
+        f << c.x << "," << c.y << "," << c.p() << "," << c.p() / rho_g_H << "\n";
+      if (!f) return fail("cannot write into " + s.out);
+    }
+    {
+      // profiles: u, v from the 2 d squares, p from the 7 d squares, bilinear
+      auto at = [&](const std::vector<CoarseCell>& cells, const CoarseGrainer& g, double x, double y,
+                    auto pick) {
+        return sample_field(cells, g.nx(), g.ny(), g.x0(), g.y0(), g.cell(), x, y, pick);
+      };
+      std::ofstream f(s.out + "/profiles_t" + tag + ".csv");
+      f << "line,s,x,y,u,v,p,u_norm,v_norm,p_over_rho_g_H\n";
+      struct Line {
+        const char* name;
+        bool vertical;
+        double at;
+      };
+      for (const Line& line : {Line{"S1", false, 10.0}, Line{"S2", false, 40.0}, Line{"H1", true, s.W / 2}}) {
+        if (!line.vertical && line.at > s.H) continue;
+        const double length = line.vertical ? s.H : s.W;
+        double umax = 0.0, vmax = 0.0;
+        std::vector<std::array<double, 6>> pts; // s, x, y, u, v, p
+        for (double q = 0.5; q < length; q += 1.0) {
+          const double x = line.vertical ? line.at : q, y = line.vertical ? q : line.at;
+          const double u = at(fine, w.fine, x, y, [](const CoarseCell& c) { return c.u; });
+          const double vv = at(fine, w.fine, x, y, [](const CoarseCell& c) { return c.v; });
+          const double pp = at(coarse, w.coarse, x, y, [](const CoarseCell& c) { return c.p(); });
+          umax = std::max(umax, std::abs(u)), vmax = std::max(vmax, std::abs(vv));
+          pts.push_back({q, x, y, u, vv, pp});
+        }
+        for (const auto& r : pts)
+          f << line.name << "," << r[0] << "," << r[1] << "," << r[2] << "," << r[3] << "," << r[4] << ","
+            << r[5] << "," << (umax > 0 ? r[3] / umax : 0.0) << "," << (vmax > 0 ? r[4] / vmax : 0.0) << ","
+            << r[5] / rho_g_H << "\n";
+      }
+      if (!f) return fail("cannot write into " + s.out);
+    }
+    field_list.push_back({{"t", w.T}, {"window", {w.T - 1.0, w.T + 1.0}}, {"samples", w.fine.samples()}});
+  }
+
+  const double nan = granular::DischargeMeasures::nan;
+  double mean_surface0 = 0.0;
+  for (double h : surfaces.front().second)
+    mean_surface0 += h / static_cast<double>(surfaces.front().second.size());
+  nlohmann::json summary = {{"qbar", m.qbar},
+                            {"qbar_partial", m.partial},
+                            {"qbar_first_half", m.qbar_first_half},
+                            {"qbar_second_half", m.qbar_second_half},
+                            {"qbar_window", {m.window_start, m.window_end}},
+                            {"T0", T0},
+                            {"evacuated_fraction", has_T0 ? m.evacuated_fraction : nan},
+                            {"evacuated_fraction_end", m.evacuated_fraction_end},
+                            {"qbar_grain_area", m.qbar * phi},
+                            {"qbar_grain_area_first_half", m.qbar_first_half * phi},
+                            {"qbar_grain_area_second_half", m.qbar_second_half * phi},
+                            {"packing_fraction", phi},
+                            {"highest_centre_t0", top_centre},
+                            {"mean_free_surface_t0", mean_surface0},
+                            {"seconds", run.seconds},
+                            {"deposition_seconds", cache_hit ? 0.0 : dep.seconds},
+                            {"steps", run.steps},
+                            {"grain_steps_per_s", run.grain_steps / run.seconds},
+                            {"mean_sweeps", run.mean_sweeps},
+                            {"max_sweeps", run.max_sweeps},
+                            {"cap_hit_fraction", run.cap_hit_fraction},
+                            {"max_interpenetration", run.max_interpenetration},
+                            {"mean_contacts", run.mean_contacts},
+                            {"grains", run.grains},
+                            {"grains_removed", run.removed_total},
+                            {"grains_in_domain_end", run.in_domain},
+                            {"clogged", run.clogged},
+                            {"end_reason", run.end_reason},
+                            {"t_end", run.t_end},
+                            {"t_last_outflow", run.t_last_outflow},
+                            {"static_balance", balance.max_error},
+                            {"static_balance_per_step", balance.max_step_error},
+                            {"static_balance_max_speed", balance.max_speed},
+                            {"units",
+                             "lengths in d, times in sqrt(d/g), rates in d^2 per sqrt(d/g) (qbar: bulk area, "
+                             "qbar_grain_area: the grains' own area), pressures in rho_grain g d"},
+                            {"cache", {{"file", cache_file}, {"hit", cache_hit}}},
+                            {"deposition",
+                             {{"deposited", dep.deposited},
+                              {"steps", dep.steps},
+                              {"time", dep.time},
+                              {"kinetic_energy_per_grain", dep.kinetic_energy},
+                              {"max_interpenetration", dep.max_interpenetration},
+                              {"from_cache", cache_hit}}},
+                            {"snapshots", snap_list},
+                            {"fields", field_list},
+                            {"parameters",
+                             {{"W", s.W},
+                              {"H", s.H},
+                              {"L", s.L},
+                              {"end", s.end > 0 ? nlohmann::json(s.end) : nlohmann::json("1.5 T0")},
+                              {"seed", s.seed},
+                              {"mu_c", s.mu},
+                              {"e", s.e},
+                              {"dt", s.dt},
+                              {"polydispersity", spec.polydispersity},
+                              {"clog_time", s.clog_time},
+                              {"removal_depth", ds.removal_depth},
+                              {"alert", spec.alert},
+                              {"tol", p.solver.tol},
+                              {"check_every", p.solver.check_every},
+                              {"max_sweeps", p.solver.max_sweeps},
+                              {"theta", p.theta},
+                              {"threads", s.threads},
+                              {"fields", s.fields}}}};
+  std::ofstream f(s.out + "/summary.json");
+  f << summary.dump(2) << "\n";
+  if (!f) return fail("cannot write into " + s.out);
+  std::printf(
+      "W %g, H %g, L %g: %zu grains (phi %.4f), %s at t = %.1f; Qbar %.3f bulk (%.3f grain area)%s, "
+      "halves %.3f / %.3f, T0 %.1f, evacuated %.3f (end %.3f); %llu steps in %.1f s (%.3g grain-steps/s), "
+      "%.1f sweeps per step, cap hit on %.2f %%\n",
+      s.W, s.H, s.L, run.grains, phi, run.end_reason.c_str(), run.t_end, m.qbar, m.qbar * phi,
+      m.partial ? " (partial)" : "", m.qbar_first_half, m.qbar_second_half, T0,
+      has_T0 ? m.evacuated_fraction : nan, m.evacuated_fraction_end,
+      static_cast<unsigned long long>(run.steps), run.seconds, run.grain_steps / run.seconds, run.mean_sweeps,
+      100 * run.cap_hit_fraction);
+  return 0;
+}

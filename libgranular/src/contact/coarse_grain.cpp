@@ -1,0 +1,74 @@
+// Coarse-grained fields from the grains: see contact/coarse_grain.hpp.
+#include "granular/contact/coarse_grain.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granular::contact {
+
+CoarseGrainer::CoarseGrainer(double x0, double y0, double cell, int nx, int ny, double x_lo, double x_hi,
+                             double y_lo)
+    : x0_(x0), y0_(y0), cell_(cell), nx_(std::max(nx, 1)), ny_(std::max(ny, 1)), x_lo_(x_lo), x_hi_(x_hi),
+      y_lo_(y_lo) {
+  const auto n = static_cast<std::size_t>(nx_) * ny_;
+  for (auto* v : {&mass_, &mvx_, &mvy_, &area_, &sxx_, &syy_, &sxy_}) v->assign(n, 0.0);
+}
+
+long CoarseGrainer::index(double x, double y) const {
+  if (x < x_lo_ || x > x_hi_ || y < y_lo_) return -1;
+  const auto i = static_cast<long>(std::floor((x - x0_) / cell_)),
+             j = static_cast<long>(std::floor((y - y0_) / cell_));
+  if (i < 0 || j < 0 || i >= nx_ || j >= ny_) return -1;
+  return j * nx_ + i;
+}
+
+void CoarseGrainer::add(const System& s) {
+  constexpr double pi = 3.14159265358979323846;
+  const Disks& d = s.disks();
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    const long c = index(d.x[k], d.y[k]);
+    if (c < 0) continue;
+    const auto u = static_cast<std::size_t>(c);
+    mass_[u] += d.m[k], mvx_[u] += d.m[k] * d.vx[k], mvy_[u] += d.m[k] * d.vy[k];
+    area_[u] += pi * d.r[k] * d.r[k];
+  }
+  const double inv_h = 1.0 / s.params().dt;
+  const std::size_t n = d.size();
+  for (const Contact& c : s.contacts()) {
+    if (c.pn == 0.0 && c.pt == 0.0) continue;
+    const std::size_t i = c.i;
+    const double fx = (c.pn * c.nx - c.pt * c.ny) * inv_h, fy = (c.pn * c.ny + c.pt * c.nx) * inv_h;
+    const double px = d.x[i] + d.r[i] * c.nx, py = d.y[i] + d.r[i] * c.ny; // contact point
+    double lx = d.r[i] * c.nx, ly = d.r[i] * c.ny;
+    if (!c.is_wall() && c.j < n) lx = d.x[c.j] - d.x[i], ly = d.y[c.j] - d.y[i];
+    const long cell = index(px, py);
+    if (cell < 0) continue;
+    const auto u = static_cast<std::size_t>(cell);
+    sxx_[u] += fx * lx, syy_[u] += fy * ly, sxy_[u] += 0.5 * (fx * ly + fy * lx);
+  }
+  ++samples_;
+}
+
+std::vector<CoarseCell> CoarseGrainer::cells() const {
+  std::vector<CoarseCell> out;
+  out.reserve(mass_.size());
+  const double S = std::max(samples_, 1);
+  for (int j = 0; j < ny_; ++j)
+    for (int i = 0; i < nx_; ++i) {
+      const auto u = static_cast<std::size_t>(j) * nx_ + i;
+      const double xa = std::max(x0_ + i * cell_, x_lo_), xb = std::min(x0_ + (i + 1) * cell_, x_hi_);
+      const double ya = std::max(y0_ + j * cell_, y_lo_), yb = y0_ + (j + 1) * cell_;
+      const double area = std::max(xb - xa, 0.0) * std::max(yb - ya, 0.0);
+      CoarseCell c{};
+      c.x = x0_ + (i + 0.5) * cell_, c.y = y0_ + (j + 0.5) * cell_, c.area = area;
+      if (area > 0.0) {
+        c.phi = area_[u] / (S * area);
+        c.sxx = sxx_[u] / (S * area), c.syy = syy_[u] / (S * area), c.sxy = sxy_[u] / (S * area);
+      }
+      if (mass_[u] > 0.0) c.u = mvx_[u] / mass_[u], c.v = mvy_[u] / mass_[u];
+      out.push_back(c);
+    }
+  return out;
+}
+
+} // namespace granular::contact
