@@ -91,16 +91,6 @@ void Advection::advect(Scalar s, double dt) {
   });
 }
 
-double Advection::max_dt(double courant) const {
-  const int B = t_.block_size();
-  const double fastest = max_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    const double* ux = t_.face_x(uf_, b);
-    const double* uy = t_.face_y(uf_, b);
-    double m = 0.0;
-    for (int f = 0; f < (B + 1) * B; ++f) m = std::max({m, std::abs(ux[f]), std::abs(uy[f])});
-    return m / t_.h(b);
-  });
-  return fastest > 0.0 ? courant / fastest : std::numeric_limits<double>::infinity();
-}
+double Advection::max_dt(double courant) const { return courant_dt(t_, uf_, courant, scratch_); }
 
 } // namespace qf

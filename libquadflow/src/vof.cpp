@@ -2,6 +2,7 @@
 // vof/vof.hpp.
 #include "quadflow/vof/vof.hpp"
 
+#include "quadflow/solvers/finite_volume.hpp"
 #include "quadflow/tree/iterate.hpp"
 #include "quadflow/vof/geometry.hpp"
 
@@ -173,17 +174,7 @@ void PlicAdvection::sweep(int d, double dt, VolumeBudget& budget) {
   for (const auto& s : slots_) budget.add(s);
 }
 
-double PlicAdvection::max_dt(double cfl) const {
-  const int B = t_.block_size();
-  const double fastest = max_over_leaves(t_, scratch_, [&](std::int32_t b) {
-    const double* ux = t_.face_x(uf_, b);
-    const double* uy = t_.face_y(uf_, b);
-    double m = 0.0;
-    for (int f = 0; f < (B + 1) * B; ++f) m = std::max({m, std::abs(ux[f]), std::abs(uy[f])});
-    return m / t_.h(b);
-  });
-  return fastest > 0.0 ? cfl / fastest : std::numeric_limits<double>::infinity();
-}
+double PlicAdvection::max_dt(double cfl) const { return courant_dt(t_, uf_, cfl, scratch_); }
 
 double PlicAdvection::volume() const { return integral(t_, c_, scratch_); }
 

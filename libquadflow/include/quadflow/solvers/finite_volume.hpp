@@ -1,13 +1,18 @@
 // The finite-volume residual shared by the solvers: from flux densities on the faces of a
 // leaf (synchronised, so a coarse face holds the mean of the fine ones on it),
 //     r = b - div(F) - lambda a,    div(F) = (F_e - F_w + F_n - F_s) / h
-// on one leaf block; b and lambda may be absent (id -1: zero).
+// on one leaf block; b and lambda may be absent (id -1: zero). And the advective time-step
+// limit of a face velocity, shared by the advection schemes.
 #pragma once
 
+#include "quadflow/tree/iterate.hpp"
 #include "quadflow/tree/tree.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <vector>
 
 namespace qf {
 
@@ -35,6 +40,20 @@ inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scal
       worst = (m > worst || std::isnan(m)) ? m : worst;
     }
   return worst;
+}
+
+/// courant / max over the leaves' faces of |u_n| / h: the step at that Courant number
+/// (infinite for a fluid at rest). scratch: the per-block partials.
+inline double courant_dt(const Tree& t, FaceVector uf, double courant, std::vector<double>& scratch) {
+  const int B = t.block_size();
+  const double fastest = max_over_leaves(t, scratch, [&](std::int32_t b) {
+    const double* ux = t.face_x(uf, b);
+    const double* uy = t.face_y(uf, b);
+    double m = 0.0;
+    for (int f = 0; f < (B + 1) * B; ++f) m = std::max({m, std::abs(ux[f]), std::abs(uy[f])});
+    return m / t.h(b);
+  });
+  return fastest > 0.0 ? courant / fastest : std::numeric_limits<double>::infinity();
 }
 
 } // namespace qf
