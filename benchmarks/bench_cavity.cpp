@@ -31,8 +31,6 @@ int main(int argc, char** argv) {
   args.flag("--full", full);
   if (!args.parse(argc, argv)) return 1;
   const std::string ref = QF_REFERENCE_DIR;
-  const auto ghia_u = cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0);
-  const auto ghia_v = cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0);
   nlohmann::json j;
   j["cases"] = nlohmann::json::array();
   std::printf("%-20s %8s %7s %9s %16s %12s %10s %7s\n", "case", "leaves", "steps", "seconds", "cell-steps/s",
@@ -50,7 +48,7 @@ int main(int argc, char** argv) {
   cases.push_back(adaptive);
   for (const auto& s : cases) {
     const auto r = cavity::run(s);
-    const double dev = std::max(cavity::deviation(r.u_line, ghia_u), cavity::deviation(r.v_line, ghia_v));
+    const double dev = cavity::ghia_deviation(r, ref, 100.0).max();
     const double rate = r.mean_leaves * static_cast<double>(r.steps) / r.seconds;
     const std::string name =
         "re100_" + std::string(s.tolerance > 0.0 ? "adaptive_" : "") + std::to_string(1 << s.level);

@@ -50,16 +50,7 @@ Result run(const std::string& name, double W, int steps) {
                name.c_str(), dep.seconds, dep.fall_seconds, dep.seconds - dep.fall_seconds,
                dep.settled ? "" : (", NOT SETTLED: " + dep.failure).c_str());
   const double prep_seconds = dep.seconds;
-  Params p;
-  p.dt = spec.dt;
-  p.mu = spec.mu;
-  p.alert = spec.alert;
-  p.solver.tol = 1e-4;
-  p.solver.check_every = 10;
-  p.solver.max_sweeps = 1000;
-  System s = load_pile(pile, p);
-
-  s.params().e = 0.5;
+  System s = load_pile(pile, silo_params(spec, 0.5));
   long sweeps = 0, contacts = 0;
   int caps = 0;
   double pen = 0;

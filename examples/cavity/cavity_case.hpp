@@ -200,4 +200,15 @@ inline double deviation(const std::vector<std::pair<double, double>>& line,
   return worst;
 }
 
+/// The largest deviations of the two centrelines from Ghia's tables at Re (100 or 1000),
+/// read from the folder `reference_dir`.
+struct GhiaDeviation {
+  double u = 0.0, v = 0.0; ///< u on x = 1/2, v on y = 1/2
+  double max() const { return std::max(u, v); }
+};
+inline GhiaDeviation ghia_deviation(const Result& r, const std::string& reference_dir, double re) {
+  return {deviation(r.u_line, ghia(reference_dir + "/ghia1982-u-centerline.csv", re)),
+          deviation(r.v_line, ghia(reference_dir + "/ghia1982-v-centerline.csv", re))};
+}
+
 } // namespace cavity

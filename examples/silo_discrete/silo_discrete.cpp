@@ -252,14 +252,7 @@ int main(int argc, char** argv) {
   double top_centre = 0.0;
   for (const Grain& g : pile->grains) top_centre = std::max(top_centre, g.y);
 
-  Params p;
-  p.dt = s.dt;
-  p.mu = s.mu;
-  p.e = s.e;
-  p.alert = spec.alert;
-  p.solver.tol = 1e-4;
-  p.solver.check_every = 10;
-  p.solver.max_sweeps = 1000;
+  const Params p = silo_params(spec, s.e);
   System sys = load_pile(*pile, p);
 
   // the settled pile carries its weight on the walls (with the run's law and solver)

@@ -102,12 +102,14 @@ void NavierStokes::checkpoint(State& state) const {
   state.set("ns.dt", dt_);
   state.set("ns.previous_dt", previous_dt_);
   state.set("ns.failed_steps", static_cast<std::int64_t>(failed_steps_));
-  std::string own, cells, faces;
-  for (const auto f : {u.x, u.y, g.x, g.y}) own += t_.name(f) + " ";
-  own += t_.name(uf) + " " + t_.name(p) + " " + t_.name(rho) + " " + t_.name(eta);
-  cells = t_.name(u.x) + " " + t_.name(u.y) + " " + t_.name(g.x) + " " + t_.name(g.y) + " " + t_.name(p) +
-          " " + t_.name(rho) + " " + t_.name(eta);
-  faces = t_.name(uf);
+  // the solver's own fields in the order add_fields reads them; all but uf are cell fields
+  std::string own, cells, faces = t_.name(uf);
+  for (const auto f : {u.x, u.y, g.x, g.y}) cells += t_.name(f) + " ";
+  own = cells + t_.name(uf);
+  for (const auto f : {p, rho, eta}) {
+    own += " " + t_.name(f);
+    cells += t_.name(f) + " ";
+  }
   for (const auto& s : stage_states_) {
     for (const auto f : s.cells) cells += " " + t_.name(f);
     for (const auto f : s.faces) faces += " " + t_.name(f);

@@ -59,9 +59,7 @@ Silo run_silo() {
   r.spec.W = W, r.spec.H = H, r.spec.seed = 1;
   r.pile = deposit_pile(r.spec, DepositionControl{}, &r.deposition);
   r.wall_top = r.pile.wall_top;
-  Params p;
-  p.dt = r.spec.dt, p.mu = r.spec.mu, p.e = 0.5, p.alert = r.spec.alert;
-  System sys = load_pile(r.pile, p);
+  System sys = load_pile(r.pile, silo_params(r.spec, 0.5));
   r.balance = static_balance(sys, 4, 100);
   open_outlet(sys, W, L);
   DischargeSpec ds;

@@ -11,8 +11,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -23,24 +21,6 @@
 namespace {
 
 using qf::Side;
-
-/// (position, value at Re = 100) rows of a Ghia table, the walls' rows left out
-std::vector<std::pair<double, double>> ghia(const std::string& file) {
-  std::ifstream in(std::string(QF_REFERENCE_DIR) + "/" + file);
-  EXPECT_TRUE(in) << file;
-  std::vector<std::pair<double, double>> rows;
-  std::string line;
-  std::getline(in, line); // source
-  std::getline(in, line); // header
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    double pos, re100, re1000;
-    char comma;
-    ss >> pos >> comma >> re100 >> comma >> re1000;
-    if (pos > 0.0 && pos < 1.0) rows.push_back({pos, re100});
-  }
-  return rows;
-}
 
 } // namespace
 
@@ -66,7 +46,8 @@ TEST(Cavity, Re100AgreesWithGhia) {
   }
   std::fill(t.data(ns.eta).begin(), t.data(ns.eta).end(), 1.0 / re);
   ns.refresh();
-  // steady: the largest change of u per unit time below 1e-5 (measured: 1255 steps, t = 17.5)
+  // steady: the largest change of u per unit time below 1e-5 (measured: 1300 steps, t = 17.5; Ghia within
+  // 0.0067 in u, 0.0050 in v)
   qf::Array previous;
   double change = 1.0;
   bool solves_converged = true;
@@ -86,24 +67,10 @@ TEST(Cavity, Re100AgreesWithGhia) {
   }
   EXPECT_LE(change, 1e-5);
   EXPECT_TRUE(solves_converged);
-  // a centreline value: the two cells beside the line, linear between cell centres along it
-  auto sample = [&](qf::Scalar f, bool vertical_line, double along) {
-    double sum = 0.0;
-    for (const auto b : t.leaves())
-      for (int j = 0; j < 8; ++j)
-        for (int i = 0; i < 8; ++i) {
-          const double across = vertical_line ? t.x(b, i) : t.y(b, j),
-                       at = vertical_line ? t.y(b, j) : t.x(b, i);
-          if (std::abs(across - 0.5) < 0.5 * h + 1e-12 && std::abs(at - along) < h)
-            sum += (1.0 - std::abs(at - along) / h) * t.at(f, b, i, j);
-        }
-    return 0.5 * sum;
-  };
-  double worst_u = 0.0, worst_v = 0.0;
-  for (const auto& [y, ref] : ghia("ghia1982-u-centerline.csv"))
-    worst_u = std::max(worst_u, std::abs(sample(ns.u.x, true, y) - ref));
-  for (const auto& [x, ref] : ghia("ghia1982-v-centerline.csv"))
-    worst_v = std::max(worst_v, std::abs(sample(ns.u.y, false, x) - ref));
+  cavity::Result lines;
+  lines.u_line = cavity::centreline(t, ns.u.x, true);
+  lines.v_line = cavity::centreline(t, ns.u.y, false);
+  const auto [worst_u, worst_v] = cavity::ghia_deviation(lines, QF_REFERENCE_DIR, 100.0);
   std::printf("steady after %ld steps (t = %.2f); largest deviation from Ghia: u %.4f, v %.4f\n", ns.steps(),
               ns.time(), worst_u, worst_v);
   EXPECT_LE(worst_u, 0.01);
@@ -121,9 +88,7 @@ TEST(Cavity, AdaptiveRe100AgreesWithGhiaOnFewerLeaves) {
   s.tolerance = 1e-2;
   const auto r = cavity::run(s);
   ASSERT_TRUE(r.steady);
-  const std::string ref = QF_REFERENCE_DIR;
-  const double du = cavity::deviation(r.u_line, cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0));
-  const double dv = cavity::deviation(r.v_line, cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0));
+  const auto [du, dv] = cavity::ghia_deviation(r, QF_REFERENCE_DIR, 100.0);
   std::printf("%ld steps, %.0f leaves on average; deviation u %.4f, v %.4f; psi_min %.6f\n", r.steps,
               r.mean_leaves, du, dv, r.psi_min);
   EXPECT_LE(du, 0.01);

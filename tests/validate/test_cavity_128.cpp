@@ -18,9 +18,7 @@ TEST(CavityValidate, Re100At128AgreesWithGhia) {
   s.level = 7;
   const auto r = cavity::run(s);
   ASSERT_TRUE(r.steady);
-  const std::string ref = QF_REFERENCE_DIR;
-  const double du = cavity::deviation(r.u_line, cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0));
-  const double dv = cavity::deviation(r.v_line, cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0));
+  const auto [du, dv] = cavity::ghia_deviation(r, QF_REFERENCE_DIR, 100.0);
   std::printf("%ld steps, %.1f s; deviation u %.4f, v %.4f; psi_min %.6f at (%.4f, %.4f)\n", r.steps,
               r.seconds, du, dv, r.psi_min, r.psi_min_x, r.psi_min_y);
   EXPECT_LE(du, 0.01);
@@ -37,9 +35,7 @@ TEST(CavityValidate, Re100AdaptiveTo128AgreesWithGhiaOnHalfTheLeaves) {
   s.tolerance = 3e-3;
   const auto r = cavity::run(s);
   ASSERT_TRUE(r.steady);
-  const std::string ref = QF_REFERENCE_DIR;
-  const double du = cavity::deviation(r.u_line, cavity::ghia(ref + "/ghia1982-u-centerline.csv", 100.0));
-  const double dv = cavity::deviation(r.v_line, cavity::ghia(ref + "/ghia1982-v-centerline.csv", 100.0));
+  const auto [du, dv] = cavity::ghia_deviation(r, QF_REFERENCE_DIR, 100.0);
   std::printf(
       "%ld steps, %.1f s, %.0f leaves on average (%lld at the end); deviation u %.4f, v %.4f; psi_min "
       "%.6f at (%.4f, %.4f)\n",

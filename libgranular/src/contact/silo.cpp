@@ -175,6 +175,17 @@ Pile snapshot(const System& s, double W, double H, double wall_top) {
   return pile;
 }
 
+Params silo_params(const PileSpec& spec, double e, const DepositionControl& control) {
+  Params p;
+  p.dt = spec.dt;
+  p.mu = spec.mu;
+  p.e = e;
+  p.alert = spec.alert;
+  p.solver.tol = control.tol;
+  p.solver.max_sweeps = control.cap;
+  return p;
+}
+
 System load_pile(const Pile& pile, const Params& p) {
   System s(p);
   s.add_wall(Segment{0, 0, pile.W, 0});

@@ -139,6 +139,11 @@ struct Pile {
 /// came to rest and reached H; the pile is returned either way (for a look at it).
 Pile deposit_pile(const PileSpec& spec, const DepositionControl& control, DepositionStats* stats);
 
+/// The contact law and solver of a silo run on a pile made with `spec`: its time step,
+/// friction and alert distance, restitution e, and the settling's tolerance and cap (the
+/// silo's solver, converged as the speed figures require).
+Params silo_params(const PileSpec& spec, double e, const DepositionControl& control = {});
+
 /// The closed silo holding `pile`: walls bottom, left, right (SiloWalls), the grains (ids
 /// 0 .. n-1 as in the pile) and their impulses as the warm start. `p` gives the time
 /// step, the law and the solver.
