@@ -16,7 +16,8 @@
 //
 // Here: qf::vof::PlicAdvection (split PLIC, Weymouth-Yue correction) on a uniform tree or
 // adapted every step by the wavelet criterion on c (adapt_wavelet, levels min to max, blocks
-// of 4 x 4 cells, the finest granularity the tree has); the disk set and measured as
+// of 4 x 4 cells, or 2 x 2: the cell tree, the fewest leaves, at twice the cost per leaf of
+// 4 x 4); the disk set and measured as
 // Basilisk's reversed.c sets it (the levelset R^2 - r^2 at the cell corners); the velocity
 // at each step's midpoint, Courant number 1/2, the steps spread evenly over the time left
 // to T. The case test_vof and bench_vof run.
@@ -322,9 +323,11 @@ inline Result uniform(int level, double cfl = 0.5) {
   return run(t, cfl);
 }
 
-/// Adapted by the wavelet criterion on c, levels min_level to max_level, from the root.
-inline Result wavelet(int max_level, double tolerance, int min_level, double cfl = 0.5, int every = 1) {
-  qf::Tree t(box(), {4, max_level});
+/// Adapted by the wavelet criterion on c, levels min_level to max_level, from the root, on
+/// blocks of block_size x block_size cells.
+inline Result wavelet(int max_level, double tolerance, int min_level, double cfl = 0.5, int every = 1,
+                      int block_size = 4) {
+  qf::Tree t(box(), {block_size, max_level});
   Adaptive a;
   a.tolerance = tolerance;
   a.every = every;

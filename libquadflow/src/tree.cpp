@@ -15,9 +15,9 @@ const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0
 
 Tree::Tree(const Domain& domain, TreeOptions options) : domain_(domain), options_(options) {
   B_ = options.block_size;
-  if (B_ < 4 || B_ > 64 || (B_ & (B_ - 1)) != 0)
+  if (B_ < 2 || B_ > 64 || (B_ & (B_ - 1)) != 0)
     throw std::invalid_argument("Tree: block_size " + std::to_string(B_) +
-                                " is not a power of two in [4, 64]");
+                                " is not a power of two in [2, 64]");
   if (domain.nx < 1 || domain.ny < 1) throw std::invalid_argument("Tree: root box counts must be >= 1");
   if (!(domain.box > 0.0)) throw std::invalid_argument("Tree: box size must be > 0");
   log2B_ = 0;

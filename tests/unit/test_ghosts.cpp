@@ -55,19 +55,30 @@ int count_jumps(const qf::Tree& t) {
   return jumps;
 }
 
+/// f at the centres of every leaf cell
+template <class F> void set_leaves(qf::Tree& t, qf::Scalar s, F&& f) {
+  const int B = t.block_size();
+  for (const auto b : t.leaves())
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+}
+
+// Block sizes 2 (a ring as wide as the block: ghosts next to a coarser neighbour read its
+// ghost ring), 4 and 8.
+class GhostsBlock : public testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(BlockSizes, GhostsBlock, testing::Values(2, 4, 8));
+
 } // namespace
 
-TEST(Ghosts, LinearFieldExactWithSidesSegmentsAndJumps) {
-  // 2 x 1 root boxes, blocks of 8, finest level 6
-  qf::Tree t(qf::Domain{-0.3, 0.2, 1.0, 2, 1}, {8, 6});
+TEST_P(GhostsBlock, LinearFieldExactWithSidesSegmentsAndJumps) {
+  // 2 x 1 root boxes, finest level 6
+  qf::Tree t(qf::Domain{-0.3, 0.2, 1.0, 2, 1}, {GetParam(), 6});
   refine_circle(t, 0.6, 0.7, 0.3, 3);
   ASSERT_GT(count_jumps(t), 20);
 
   auto f = [](double x, double y) { return 1.0 + 2.0 * x - 3.0 * y; };
   auto s = t.add_scalar("f");
-  for (const auto b : t.leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+  set_leaves(t, s, f);
   t.set_bc(s, Side::left, qf::dirichlet(f));
   t.set_bc(s, Side::right, qf::neumann(2.0));  // df/dn = df/dx
   t.set_bc(s, Side::top, qf::neumann(-3.0));   // df/dn = df/dy
@@ -81,8 +92,8 @@ TEST(Ghosts, LinearFieldExactWithSidesSegmentsAndJumps) {
   expect_ghosts_exact(t, s, f, 1e-12);
 }
 
-TEST(Ghosts, LinearFieldExactAfterCoarseningToo) {
-  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 2}, {4, 7});
+TEST_P(GhostsBlock, LinearFieldExactAfterCoarseningToo) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 2}, {GetParam(), 7});
   refine_circle(t, 0.5, 1.0, 0.4, 4);
   // coarsen the inside of the circle again: jumps move
   t.adapt_cells([&](std::int32_t b, int i, int j) {
@@ -91,24 +102,21 @@ TEST(Ghosts, LinearFieldExactAfterCoarseningToo) {
   ASSERT_GT(count_jumps(t), 20);
   auto f = [](double x, double y) { return -0.5 + 0.25 * x + 4.0 * y; };
   auto s = t.add_scalar("f");
-  for (const auto b : t.leaves())
-    for (int j = 0; j < 4; ++j)
-      for (int i = 0; i < 4; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+  set_leaves(t, s, f);
   for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) t.set_bc(s, side, qf::dirichlet(f));
   t.fill_ghosts(s);
   expect_ghosts_exact(t, s, f, 1e-12);
 }
 
-TEST(Ghosts, PeriodicSidesCopyAcrossTheDomain) {
+TEST_P(GhostsBlock, PeriodicSidesCopyAcrossTheDomain) {
   // periodic in x: f linear in y is periodic; Dirichlet in y
-  qf::Tree t(qf::Domain{0.0, 0.0, 0.5, 3, 2, true, false}, {8, 7});
+  const int B = GetParam();
+  qf::Tree t(qf::Domain{0.0, 0.0, 0.5, 3, 2, true, false}, {B, 7});
   refine_circle(t, 0.05, 0.5, 0.3, 3); // the circle crosses the periodic side
   ASSERT_GT(count_jumps(t), 20);
   auto f = [](double, double y) { return 2.0 - 5.0 * y; };
   auto s = t.add_scalar("f");
-  for (const auto b : t.leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+  set_leaves(t, s, f);
   t.set_bc(s, Side::bottom, qf::dirichlet(f));
   t.set_bc(s, Side::top, qf::neumann(-5.0));
   t.fill_ghosts(s);
@@ -117,9 +125,7 @@ TEST(Ghosts, PeriodicSidesCopyAcrossTheDomain) {
   // a field periodic in x but not linear: ghosts beyond the periodic sides equal the cells
   // they copy, at the same level
   auto g = t.add_scalar("g");
-  for (const auto b : t.leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) t.at(g, b, i, j) = std::sin(2 * M_PI * t.x(b, i) / 1.5) + t.y(b, j);
+  set_leaves(t, g, [](double x, double y) { return std::sin(2 * M_PI * x / 1.5) + y; });
   t.fill_ghosts(g);
   const auto& topo = t.topology();
   const int west = qf::Tree::Topo::direction({-1, 0});
@@ -129,8 +135,8 @@ TEST(Ghosts, PeriodicSidesCopyAcrossTheDomain) {
     const auto nb = topo.neighbour(b, west);
     if (nb < 0) continue;
     ++wrapped;
-    for (int j = 0; j < 8; ++j)
-      for (int k = 1; k <= 2; ++k) EXPECT_EQ(t.at(g, b, -k, j), t.at(g, nb, 8 - k, j));
+    for (int j = 0; j < B; ++j)
+      for (int k = 1; k <= 2; ++k) EXPECT_EQ(t.at(g, b, -k, j), t.at(g, nb, B - k, j));
   }
   EXPECT_GT(wrapped, 0);
 }
@@ -152,18 +158,16 @@ TEST(Ghosts, SegmentStraddlingACoarseFaceTakesTheLengthWeightedMean) {
   EXPECT_EQ(t.at(s, 0, 3, -1), 1.0);
 }
 
-TEST(Ghosts, PartialHalosFillExactlyWhatTheyPromise) {
+TEST_P(GhostsBlock, PartialHalosFillExactlyWhatTheyPromise) {
   // NaN everywhere outside leaf interiors first: a fill that read an unfilled value would
   // leave a NaN in what it promises
   for (const qf::Halo halo : {qf::Halo{1, false}, qf::Halo{2, false}, qf::Halo{1, true}, qf::Halo{2, true}}) {
-    qf::Tree t(qf::Domain{-0.3, 0.2, 1.0, 2, 1}, {8, 7});
+    qf::Tree t(qf::Domain{-0.3, 0.2, 1.0, 2, 1}, {GetParam(), 7});
     refine_circle(t, 0.6, 0.7, 0.3, 4);
     auto f = [](double x, double y) { return 1.0 + 2.0 * x - 3.0 * y; };
     auto s = t.add_scalar("f");
     std::fill(t.data(s).begin(), t.data(s).end(), std::nan(""));
-    for (const auto b : t.leaves())
-      for (int j = 0; j < 8; ++j)
-        for (int i = 0; i < 8; ++i) t.at(s, b, i, j) = f(t.x(b, i), t.y(b, j));
+    set_leaves(t, s, f);
     t.set_bc(s, Side::left, qf::dirichlet(f));
     t.set_bc(s, Side::right, qf::neumann(2.0));
     t.set_bc(s, Side::top, qf::neumann(-3.0));

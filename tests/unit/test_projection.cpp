@@ -23,27 +23,29 @@ constexpr double pi = M_PI;
 void set_faces(qf::Tree& t, qf::FaceVector uf, const std::function<double(double, double)>& U,
                const std::function<double(double, double)>& V) {
   const auto& dom = t.domain();
+  const int B = t.block_size();
   for (const auto b : t.leaves()) {
     const double h = t.h(b);
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i <= 8; ++i) {
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i <= B; ++i) {
         const double x = t.x(b, i) - 0.5 * h, y = t.y(b, j);
         const bool wall = std::abs(x - dom.x0) < 1e-12 || std::abs(x - dom.x0 - dom.width()) < 1e-12;
-        t.face_x(uf, b)[i + j * 9] = wall ? 0.0 : U(x, y);
+        t.face_x(uf, b)[i + j * (B + 1)] = wall ? 0.0 : U(x, y);
       }
-    for (int j = 0; j <= 8; ++j)
-      for (int i = 0; i < 8; ++i) {
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i < B; ++i) {
         const double x = t.x(b, i), y = t.y(b, j) - 0.5 * h;
         const bool wall = std::abs(y - dom.y0) < 1e-12 || std::abs(y - dom.y0 - dom.height()) < 1e-12;
-        t.face_y(uf, b)[i + j * 8] = wall ? 0.0 : V(x, y);
+        t.face_y(uf, b)[i + j * B] = wall ? 0.0 : V(x, y);
       }
   }
 }
 
 double max_face(const qf::Tree& t, qf::FaceVector uf) {
+  const int faces = t.block_size() * (t.block_size() + 1);
   double m = 0.0;
   for (const auto b : t.leaves())
-    for (int f = 0; f < 72; ++f)
+    for (int f = 0; f < faces; ++f)
       m = std::max({m, std::abs(t.face_x(uf, b)[f]), std::abs(t.face_y(uf, b)[f])});
   return m;
 }
@@ -52,11 +54,15 @@ const auto circle_band = [](double x, double y) { return std::abs(std::hypot(x, 
 
 } // namespace
 
-TEST(Projection, FaceVelocitiesAreDivergenceFreeAcrossResolutionJumps) {
+class ProjectionBlock : public testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(BlockSizes, ProjectionBlock, testing::Values(2, 4, 8));
+
+TEST_P(ProjectionBlock, FaceVelocitiesAreDivergenceFreeAcrossResolutionJumps) {
   // a smooth field that is far from solenoidal, on a level-6 tree two levels finer along a
   // circle, walls all round: after the projection (pressure solve to 1e-10 relative) the
-  // divergence on every leaf is below 1e-9 of what it was (measured: 2.4e-11)
-  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {8, 8});
+  // divergence on every leaf is below 1e-9 of what it was (measured: 2.4e-11 with blocks of
+  // 8 x 8 cells)
+  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, {GetParam(), 8});
   refine(t, 6, 8, circle_band);
   auto uf = t.add_face_vector("uf");
   auto p = t.add_scalar("p");

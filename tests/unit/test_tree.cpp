@@ -35,11 +35,17 @@ template <class F> void set_leaves(qf::Tree& t, qf::Scalar s, F&& f) {
 
 double smooth(double x, double y) { return std::sin(2.1 * x + 0.3) * std::cos(1.7 * y - 0.2) + 0.1 * x * y; }
 
+// Block sizes 2 (the cell tree: ghost rings as wide as the blocks) and 8.
+class TreeBlock : public testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(BlockSizes, TreeBlock, testing::Values(2, 8));
+
 } // namespace
 
 TEST(Tree, RejectsBadOptions) {
-  EXPECT_THROW(qf::Tree(qf::Domain{}, {6, 8}), std::invalid_argument); // not a power of two
-  EXPECT_THROW(qf::Tree(qf::Domain{}, {8, 2}), std::invalid_argument); // max_level < log2 B
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {6, 8}), std::invalid_argument);   // not a power of two
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {1, 8}), std::invalid_argument);   // below 2
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {128, 8}), std::invalid_argument); // above 64
+  EXPECT_THROW(qf::Tree(qf::Domain{}, {8, 2}), std::invalid_argument);   // max_level < log2 B
   EXPECT_THROW(qf::Tree(qf::Domain{0, 0, -1.0, 1, 1}, {}), std::invalid_argument);
   EXPECT_THROW(qf::Tree(qf::Domain{0, 0, 1.0, 0, 1}, {}), std::invalid_argument);
   qf::Tree t(qf::Domain{}, {});
@@ -92,11 +98,12 @@ TEST(Tree, RestrictionConservesTheIntegral) {
   }
 }
 
-TEST(Tree, BilinearProlongationIsSecondOrder) {
+TEST_P(TreeBlock, BilinearProlongationIsSecondOrder) {
   // refine a uniform tree one level, the new cells prolonged; compare with the exact field
+  const int B = GetParam();
   std::vector<double> errors;
   for (int level = 4; level <= 7; ++level) {
-    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {8, level + 1});
+    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1}, {B, level + 1});
     while (t.level(t.leaves()[0]) < level)
       t.adapt_cells([](std::int32_t, int, int) { return Decision::refine; });
     auto s = t.add_scalar("s");
@@ -106,8 +113,8 @@ TEST(Tree, BilinearProlongationIsSecondOrder) {
     t.adapt_cells([](std::int32_t, int, int) { return Decision::refine; });
     double err = 0.0;
     for (const auto b : t.leaves())
-      for (int j = 0; j < 8; ++j)
-        for (int i = 0; i < 8; ++i)
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i)
           err = std::max(err, std::abs(t.at(s, b, i, j) - smooth(t.x(b, i), t.y(b, j))));
     errors.push_back(err);
   }
@@ -141,10 +148,11 @@ TEST(Tree, InjectionRefineThenCoarsenIsExact) {
       }
 }
 
-TEST(Tree, EveryFaceOwnedOnceAndSynchronised) {
-  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 2, true, false}, {8, 8});
+TEST_P(TreeBlock, EveryFaceOwnedOnceAndSynchronised) {
+  const int B = GetParam();
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 2, true, false}, {B, 8});
   refine_circle(t, 0.9, 1.1, 0.5, 4);
-  const int B = 8, depth = t.topology().depth();
+  const int depth = t.topology().depth();
   // faces in units of the finest cells
   const auto unit = [&](std::int32_t b) { return std::int64_t(1) << (depth - t.topology().key(b).level); };
   std::set<std::tuple<std::int64_t, std::int64_t, std::int64_t>> xfaces;
@@ -258,7 +266,8 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 12; ++trial) {
-    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1, trial % 3 == 0, trial % 4 == 0}, {4, 9});
+    const int B = trial % 2 == 0 ? 4 : 2; // at 2, rings as wide as the blocks
+    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1, trial % 3 == 0, trial % 4 == 0}, {B, 9});
     for (int n = 0; n < 10; ++n) {
       std::vector<Decision> d(static_cast<std::size_t>(t.blocks()), Decision::keep);
       for (const auto b : t.leaves()) {
@@ -271,8 +280,8 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
     auto a = t.add_scalar("a");
     auto ref = t.add_scalar("ref");
     for (std::int32_t b = 0; b < t.blocks(); ++b)
-      for (int j = -2; j < 6; ++j)
-        for (int i = -2; i < 6; ++i) {
+      for (int j = -2; j < B + 2; ++j)
+        for (int i = -2; i < B + 2; ++i) {
           const double v = u(rng);
           t.at(a, b, i, j) = t.topology().is_leaf(b) ? v : std::nan("");
           t.at(ref, b, i, j) = v;
@@ -287,8 +296,8 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
     t.fill_ghosts(ref);
     t.fill_ghosts(a);
     for (const auto b : t.leaves())
-      for (int j = -2; j < 6; ++j)
-        for (int i = -2; i < 6; ++i) {
+      for (int j = -2; j < B + 2; ++j)
+        for (int i = -2; i < B + 2; ++i) {
           const double x = t.at(a, b, i, j), y = t.at(ref, b, i, j);
           ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0)
               << "trial " << trial << " block " << b << " cell " << i << "," << j << ": " << x << " vs " << y;

@@ -89,8 +89,11 @@ TEST(VofInterGrid, ChildrenKeepTheParentsVolumeAndBounds) {
   EXPECT_GT(cut, 20);
 }
 
-TEST(VofInterGrid, RefineThenCoarsenKeepsVolume) {
-  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1, false, false}, {8, 7});
+class VofBlock : public testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(BlockSizes, VofBlock, testing::Values(2, 8));
+
+TEST_P(VofBlock, RefineThenCoarsenKeepsVolume) {
+  qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 1, 1, false, false}, {GetParam(), 7});
   refine(t, 5, 5, [](double, double) { return false; });
   auto c = t.add_scalar("c", qf::vof::intergrid_fraction());
   set_circle(t, c, {0.5, 0.5, 0.3});
@@ -245,9 +248,9 @@ TEST(VofReversed, AdaptiveBand) {
 }
 
 /// Wavelet adaptivity on c every step, tolerance 5e-3, levels max - 2 to max (the
-/// reference's adaptive case), blocks of 4 x 4 cells.
-reversed::Result reversed_wavelet(int max_level) {
-  qf::Tree t(reversed::box(), {4, max_level});
+/// reference's adaptive case), blocks of block_size x block_size cells.
+reversed::Result reversed_wavelet(int max_level, int block_size) {
+  qf::Tree t(reversed::box(), {block_size, max_level});
   reversed::Adaptive a;
   a.tolerance = 5e-3;
   a.params.min_level = std::max(3, max_level - 2);
@@ -258,29 +261,35 @@ reversed::Result reversed_wavelet(int max_level) {
 }
 
 // The issue's gates: the adaptive error at most 1.6 times the uniform one at the same
-// finest level, with at most 60% of its leaves at 64^2 (as a mean over the steps).
-// Measured: 32^2 5.91e-2 (uniform 5.92e-2) on 73% of the leaves; 64^2 1.159e-2 (1.008e-2,
-// ratio 1.15) on 52%; 128^2 1.216e-3 (1.085e-3, ratio 1.12) on 31%. The issue asks a
-// quarter at 128^2: the tree refines blocks of 4 x 4 cells, and the band of finest blocks
-// along the interface is one to two blocks wide where a cell tree needs two or three
-// cells, so 31% is what the criterion gives here (it does not move with coarsen_fraction
-// 0.5 to 0.9 or min_level 3).
+// finest level, with at most 60% of its leaves at 64^2 and a quarter at 128^2 (as means
+// over the steps), on the cell tree (blocks of 2 x 2 cells, Basilisk's granularity).
+// Measured: 32^2 5.654e-2 (uniform 5.924e-2) on 50% of the leaves; 64^2 1.046e-2 (1.008e-2)
+// on 33%; 128^2 1.349e-3 (1.085e-3, ratio 1.24) on 19.4%, 4.0 s.
+// Blocks of 4 x 4 cells keep the error (32^2 5.912e-2, 64^2 1.159e-2, 128^2 1.216e-3) on
+// more leaves (73%, 52%, 31.5%: the band of finest blocks along the interface is one to
+// two blocks wide where the cell tree needs two or three cells) in less time (2.9 s at
+// 128^2: a 2 x 2 block pays its ghost ring and its per-block work for 4 cells): their
+// error gate is checked, their leaf count is what it is.
 TEST(VofReversed, Wavelet32) {
   const auto& u = uniform_twin(5);
-  const auto r = reversed_wavelet(5);
-  EXPECT_LT(r.l1_error, 1.6 * u.l1_error);
+  EXPECT_LT(reversed_wavelet(5, 2).l1_error, 1.6 * u.l1_error);
 }
 TEST(VofReversed, Wavelet64) {
   const auto& u = uniform_twin(6);
-  const auto r = reversed_wavelet(6);
+  const auto r = reversed_wavelet(6, 2);
   EXPECT_LT(r.l1_error, 1.6 * u.l1_error);
   EXPECT_LT(r.mean_leaves, 0.6 * u.mean_leaves);
+  EXPECT_LT(reversed_wavelet(6, 4).l1_error, 1.6 * u.l1_error);
 }
 TEST(VofReversed, Wavelet128) {
   const auto& u = uniform_twin(7);
-  const auto r = reversed_wavelet(7);
+  const auto r = reversed_wavelet(7, 2);
   EXPECT_LT(r.l1_error, 1.6 * u.l1_error);
   EXPECT_LT(r.l1_error, 1.4e-3);
+  EXPECT_LT(r.mean_leaves, 0.25 * u.mean_leaves);
+  const auto r4 = reversed_wavelet(7, 4);
+  EXPECT_LT(r4.l1_error, 1.6 * u.l1_error);
+  EXPECT_LT(r4.l1_error, 1.4e-3);
 }
 
 // ---- tracers -----------------------------------------------------------------------------------
@@ -289,16 +298,17 @@ TEST(VofReversed, Wavelet128) {
 // tracer's amount is conserved like the volume (its budget closes the same way), and it
 // stays within 0 <= t <= c (the concentration within [0, 1]).
 TEST(VofTracer, ReversedStripes) {
-  for (const bool adaptive : {false, true}) {
-    qf::Tree t(reversed::box(), {adaptive ? 4 : 8, 6});
+  for (const int block : {8, 4, 2}) { // uniform, adapted, adapted on the cell tree
+    const bool adaptive = block < 8;
+    qf::Tree t(reversed::box(), {block, 6});
     if (!adaptive) refine(t, 6, 6, [](double, double) { return false; });
     reversed::Adaptive a;
     a.tolerance = 5e-3;
     a.params.min_level = 4;
     a.params.max_level = 6;
     const auto r = reversed::run(t, 0.5, adaptive ? &a : nullptr, true);
-    std::printf("stripes (%s 64^2): amount %.3e relative, excess over [0, c] %.3e, L1 %.4e\n",
-                adaptive ? "adaptive" : "uniform", r.tracer_error, r.tracer_excess, r.l1_error);
+    std::printf("stripes (%s 64^2, blocks of %d): amount %.3e relative, excess over [0, c] %.3e, L1 %.4e\n",
+                adaptive ? "adaptive" : "uniform", block, r.tracer_error, r.tracer_excess, r.l1_error);
     EXPECT_LT(r.tracer_error, 1e-12);
     EXPECT_LT(r.tracer_excess, 1e-12);
   }

@@ -71,7 +71,8 @@ qf::WaveletParams levels(int min_level, int max_level) {
 }
 
 struct FrontCase {
-  qf::Tree tree{qf::Domain{}, {8, 9}};
+  explicit FrontCase(int block_size = 8) : tree{qf::Domain{}, {block_size, 9}} {}
+  qf::Tree tree;
   qf::Scalar f = tree.add_scalar("f");
   std::vector<qf::WaveletField> fields{{f, 1e-2}};
   qf::WaveletParams params = levels(4, 9);
@@ -86,6 +87,10 @@ double max_leaf(const qf::Tree& t, const std::vector<double>& per_block) {
   return m;
 }
 
+// Block sizes 2 (the cell tree: a root block is one 2 x 2 family) and 8.
+class WaveletBlock : public testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(BlockSizes, WaveletBlock, testing::Values(2, 8));
+
 } // namespace
 
 // Bilinear prolongation from 2 x 2 means: for a quadratic the detail is h^2 |lap f| / 2 in
@@ -93,13 +98,14 @@ double max_leaf(const qf::Tree& t, const std::vector<double>& per_block) {
 // g + h^2 g''/8 and linear interpolation at a quarter of the coarse spacing H = 2h adds
 // 3 H^2 g''/32; a bilinear term is reproduced exactly; so prolong(restrict(f)) - f =
 // (h^2/2)(f_xx + f_yy) / 2 * 2 = h^2 lap f / 2.
-TEST(Wavelet, QuadraticDetailIsHalfHSquaredLaplacian) {
+TEST_P(WaveletBlock, QuadraticDetailIsHalfHSquaredLaplacian) {
+  const int B = GetParam();
   auto q = [](double x, double y) {
     return 0.7 * x * x - 0.4 * x * y + 1.3 * y * y + 0.2 * x - 0.5 * y + 0.1;
   };
   const double laplacian = 2 * 0.7 + 2 * 1.3;
   for (int level : {3, 5}) { // 3: roots only (the in-block parents); 5: parent blocks
-    qf::Tree t(qf::Domain{0.0, 0.0, 0.25, 4, 4}, {8, 6});
+    qf::Tree t(qf::Domain{0.0, 0.0, 0.25, 4, 4}, {B, 6});
     auto f = t.add_scalar("f"), e = t.add_scalar("e");
     refine_uniform(t, level);
     set_leaves(t, f, q);
@@ -109,8 +115,8 @@ TEST(Wavelet, QuadraticDetailIsHalfHSquaredLaplacian) {
     for (const auto b : t.leaves()) {
       ASSERT_EQ(t.level(b), level);
       const double expected = 0.5 * t.h(b) * t.h(b) * laplacian;
-      for (int j = 0; j < 8; ++j)
-        for (int i = 0; i < 8; ++i)
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i)
           if (interior(t, b, i, j)) {
             worst = std::max(worst, std::abs(t.at(e, b, i, j) - expected));
             ++checked;
@@ -123,20 +129,21 @@ TEST(Wavelet, QuadraticDetailIsHalfHSquaredLaplacian) {
 
 // Bilinear fields are reproduced: zero detail, also across resolution jumps (the ghosts
 // prolonged from a coarser neighbour are exact too).
-TEST(Wavelet, BilinearFieldHasNoDetail) {
-  qf::Tree t(qf::Domain{}, {8, 8});
+TEST_P(WaveletBlock, BilinearFieldHasNoDetail) {
+  const int B = GetParam();
+  qf::Tree t(qf::Domain{}, {B, 8});
   auto f = t.add_scalar("f"), e = t.add_scalar("e");
   refine(t, 4, 7, [](double x, double y) { return std::abs(std::hypot(x - 0.4, y - 0.55) - 0.25) < 0.03; });
   int coarsest = 99, finest = 0;
   for (const auto b : t.leaves())
     coarsest = std::min(coarsest, t.level(b)), finest = std::max(finest, t.level(b));
-  ASSERT_EQ(finest - coarsest, 2);
+  ASSERT_GE(finest - coarsest, 2); // 3 at B = 2: with smaller blocks more levels fit
   set_leaves(t, f, [](double x, double y) { return 1.0 + 2.0 * x - 3.0 * y + 4.0 * x * y; });
   qf::wavelet_error(t, f, e);
   double worst = 0.0;
   for (const auto b : t.leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i)
         if (interior(t, b, i, j)) worst = std::max(worst, std::abs(t.at(e, b, i, j)));
   EXPECT_LT(worst, 1e-13);
 }
@@ -197,8 +204,9 @@ TEST(Wavelet, SecondOrderForSmoothField) {
 }
 
 // The detail of a leaf is exactly what coarsening its family and refining it again changes.
-TEST(Wavelet, DetailIsWhatCoarseningThenRefiningLoses) {
-  FrontCase c;
+TEST_P(WaveletBlock, DetailIsWhatCoarseningThenRefiningLoses) {
+  const int B = GetParam();
+  FrontCase c(B);
   ASSERT_TRUE(c.adapt_to_front().converged);
   auto& t = c.tree;
   auto err = t.add_scalar("err");
@@ -234,8 +242,8 @@ TEST(Wavelet, DetailIsWhatCoarseningThenRefiningLoses) {
     const auto b = first + c4;
     const auto ub = u.topology().find(topo.key(b));
     ASSERT_GE(ub, 0);
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) {
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
         const double lost = std::abs(t.at(c.f, b, i, j) - u.at(c.f, ub, i, j));
         EXPECT_EQ(lost, t.at(err, b, i, j)) << "block " << b << " cell " << i << " " << j;
         largest = std::max(largest, lost);

@@ -58,7 +58,7 @@ struct Domain {
 };
 
 struct TreeOptions {
-  int block_size = 8; ///< cells per block side: a power of two, 4 to 64
+  int block_size = 8; ///< cells per block side: a power of two, 2 to 64
   int max_level = 12; ///< finest cell level allowed (cell size box / 2^max_level)
 };
 
