@@ -26,6 +26,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(METIS REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
 
 include(QuadflowWarnings)
 

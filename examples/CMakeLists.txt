@@ -20,7 +20,7 @@ target_link_libraries(bingham PRIVATE quadflow::granular nlohmann_json::nlohmann
 set_target_properties(bingham PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
 
 add_executable(silo silo/silo.cpp)
-target_link_libraries(silo PRIVATE quadflow::granular nlohmann_json::nlohmann_json
+target_link_libraries(silo PRIVATE quadflow::granular nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
                                    $<BUILD_INTERFACE:quadflow_build_options>)
 set_target_properties(silo PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
 

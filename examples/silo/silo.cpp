@@ -1,15 +1,20 @@
 // silo: the continuum silo, the study's reference scene (the scene, the model and the
 // measures: silo_case.hpp; MISSION.md, "The silo").
 //
-//   build/examples/silo [--W 90] [--H 90] [--L 14.0625] [--mu-s 0.32] [--dmu 0.28] [--i0 0.4]
-//       [--eta-min 1] [--eta-max 1e4 eta_min] [--rho-air 0.01] [--eta-air 0.01 eta_min]
-//       [--mix arithmetic|harmonic] [--maxlevel 6] [--minlevel 4] [--tolerance 0.01]
-//       [--uniform] [--walls no-slip|free-slip|free-slip-sides] [--end T (0: 1.5 T0)] [--profiles 10,...]
-//       [--fields 10,50,100] [--snapshots DT] [--viscous-tolerance 1e-6]
-//       [--pressure-tolerance 1e-6] [--cfl 0.5] [--adapt-every 1] [--at stresses|cells] [--quiet]
-//       --out DIR
+//   build/examples/silo [case.toml] [--set key=value ...] [flags] [--out DIR]
+//
+// Parameters (examples/case_file.hpp): each a key of the case file and a flag (the key with
+// `_` as `-`): W 90, H 90, L 14.0625, mu_s 0.32, dmu 0.28, i0 0.4, eta_min 1, eta_max
+// (0: 1e4 eta_min), rho_air 0.01, eta_air (0: 0.01 eta_min), mix arithmetic|harmonic,
+// maxlevel 6, minlevel 4, tolerance 0.01, uniform false, walls
+// no-slip|free-slip|free-slip-sides, end (0: 1.5 T0), profiles [10], fields [10, 50, 100],
+// snapshots 0 (an interval, 0: none), viscous_tolerance 1e-6, pressure_tolerance 1e-6,
+// cfl 0.5, adapt_every 1, at stresses|cells, quiet false, out (the output directory).
+// Flags and --set override the case file.
 //
 // Writes into DIR:
+//   case.toml        the parameters as the run used them (a case file that runs it again;
+//                    also in every snapshot, as the State entry "parameters")
 //   discharge.csv    t, V_over_V0, rate (the outflow rate averaged over the last time unit,
 //                    d^2 per sqrt(d/g)), outflow (the outlet gauge's cumulated volume)
 //   summary.json     qbar, qbar_partial, qbar_first_half, qbar_second_half, T0,
@@ -31,7 +36,7 @@
 // Bad input: one line naming the parameter, the value and what is allowed, exit 1, nothing
 // written. A run that fails (NaN, solves that keep failing): a message, exit 2, the outputs
 // of what was run written.
-#include "../cli.hpp"
+#include "../case_file.hpp"
 #include "silo_case.hpp"
 
 #include <quadflow/io/snapshot.hpp>
@@ -50,14 +55,6 @@
 #include <vector>
 
 namespace {
-
-constexpr const char* usage =
-    "allowed: --W, --H, --L, --mu-s, --dmu, --i0, --eta-min, --eta-max, --rho-air, --eta-air, --mix "
-    "arithmetic|harmonic, --maxlevel, --minlevel, --tolerance, --uniform, --walls "
-    "no-slip|free-slip|free-slip-sides, --end, "
-    "--profiles T1,T2,..., --fields T1,T2,..., --snapshots DT, --viscous-tolerance, --pressure-tolerance, "
-    "--cfl, --adapt-every, --at stresses|cells, "
-    "--quiet, --out DIR";
 
 /// every leaf cell: x, y, h, c, u, v, p, stripes
 void write_fields(const std::string& path, const silo::Scene& scene) {
@@ -210,112 +207,74 @@ void write_outputs(const std::string& out, const silo::Settings& s, const silo::
 
 int main(int argc, char** argv) {
   silo::Settings s;
-  std::string out;
-  double maxlevel = s.maxlevel, minlevel = s.minlevel, snapshots = 0.0, adapt_every = s.adapt_every;
+  std::string out, mix = "arithmetic", walls = "no-slip", at = "stresses";
+  double snapshots = 0.0;
   std::vector<double> field_times = {10.0, 50.0, 100.0};
   bool quiet = false;
-  struct Option {
-    const char* name;
-    double* value;
+  case_file::Parameters parameters("silo");
+  parameters.number("W", s.W);
+  parameters.number("H", s.H);
+  parameters.number("L", s.L);
+  parameters.number("mu_s", s.mu_s);
+  parameters.number("dmu", s.dmu);
+  parameters.number("i0", s.i0);
+  parameters.number("eta_min", s.eta_min);
+  parameters.number("eta_max", s.eta_max);
+  parameters.number("rho_air", s.rho_air);
+  parameters.number("eta_air", s.eta_air);
+  parameters.word("mix", mix, {"arithmetic", "harmonic"});
+  parameters.whole("maxlevel", s.maxlevel);
+  parameters.whole("minlevel", s.minlevel);
+  parameters.number("tolerance", s.tolerance);
+  parameters.toggle("uniform", s.uniform);
+  parameters.word("walls", walls, {"no-slip", "free-slip", "free-slip-sides"});
+  parameters.number("end", s.end);
+  parameters.times("profiles", s.profile_times);
+  parameters.times("fields", field_times);
+  parameters.number("snapshots", snapshots);
+  parameters.number("viscous_tolerance", s.viscous_tolerance);
+  parameters.number("pressure_tolerance", s.pressure_tolerance);
+  parameters.number("cfl", s.cfl);
+  parameters.whole("adapt_every", s.adapt_every);
+  parameters.word("at", at, {"stresses", "cells"});
+  parameters.toggle("quiet", quiet);
+  parameters.text("out", out);
+  switch (parameters.parse(argc, argv)) {
+  case case_file::Parameters::Status::help:
+    return 0;
+  case case_file::Parameters::Status::error:
+    return 1;
+  case case_file::Parameters::Status::ok:
+    break;
+  }
+  s.mixture = mix == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;
+  s.law_at = at == "cells" ? qf::ViscosityAt::cells : qf::ViscosityAt::stresses;
+  s.free_slip = walls != "no-slip";
+  s.free_slip_bottom = walls == "free-slip";
+  // a value out of range: the message names the key, the program adds where it was set
+  const auto refuse = [&](const std::string& e) {
+    const std::string key = e.substr(0, e.find(' '));
+    const std::string& origin = parameters.origin(key);
+    std::fprintf(stderr, "silo: %s (%s%s)\n", e.c_str(), origin == "default" ? "" : "set by ",
+                 origin == "default" ? "the default" : origin.c_str());
+    return 1;
   };
-  const Option options[] = {{"--W", &s.W},
-                            {"--H", &s.H},
-                            {"--L", &s.L},
-                            {"--mu-s", &s.mu_s},
-                            {"--dmu", &s.dmu},
-                            {"--i0", &s.i0},
-                            {"--eta-min", &s.eta_min},
-                            {"--eta-max", &s.eta_max},
-                            {"--rho-air", &s.rho_air},
-                            {"--eta-air", &s.eta_air},
-                            {"--maxlevel", &maxlevel},
-                            {"--minlevel", &minlevel},
-                            {"--tolerance", &s.tolerance},
-                            {"--end", &s.end},
-                            {"--snapshots", &snapshots},
-                            {"--viscous-tolerance", &s.viscous_tolerance},
-                            {"--pressure-tolerance", &s.pressure_tolerance},
-                            {"--cfl", &s.cfl},
-                            {"--adapt-every", &adapt_every}};
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--uniform") {
-      s.uniform = true;
-      continue;
-    }
-    if (arg == "--quiet") {
-      quiet = true;
-      continue;
-    }
-    if (arg == "--help" || arg == "-h") {
-      std::printf("usage: silo [options] --out DIR (%s)\n", usage);
-      return 0;
-    }
-    const Option* o = nullptr;
-    for (const auto& c : options)
-      if (arg == c.name) o = &c;
-    const bool text_option = arg == "--out" || arg == "--mix" || arg == "--walls" || arg == "--profiles" ||
-                             arg == "--fields" || arg == "--at";
-    if (!o && !text_option) {
-      std::fprintf(stderr, "silo: unknown argument '%s' (%s)\n", arg.c_str(), usage);
-      return 1;
-    }
-    if (a + 1 >= argc) {
-      std::fprintf(stderr, "silo: %s needs a value\n", arg.c_str());
-      return 1;
-    }
-    const std::string text = argv[++a];
-    if (arg == "--out") {
-      out = text;
-    } else if (arg == "--mix") {
-      if (!cli::mixture("silo", "--mix", text, s.mixture)) return 1;
-    } else if (arg == "--at") {
-      if (!cli::viscosity_at("silo", text, s.law_at)) return 1;
-    } else if (arg == "--walls") {
-      if (text != "no-slip" && text != "free-slip" && text != "free-slip-sides") {
-        std::fprintf(stderr, "silo: --walls %s: must be no-slip, free-slip or free-slip-sides\n",
-                     text.c_str());
-        return 1;
-      }
-      s.free_slip = text != "no-slip";
-      s.free_slip_bottom = text == "free-slip";
-    } else if (arg == "--profiles") {
-      if (!cli::number_list(text, s.profile_times)) {
-        std::fprintf(stderr, "silo: --profiles %s: must be times >= 0 separated by commas\n", text.c_str());
-        return 1;
-      }
-    } else if (arg == "--fields") {
-      if (!cli::number_list(text, field_times)) {
-        std::fprintf(stderr, "silo: --fields %s: must be times >= 0 separated by commas\n", text.c_str());
-        return 1;
-      }
-    } else if (!cli::number(text.c_str(), *o->value)) {
-      std::fprintf(stderr, "silo: %s %s: must be a number\n", o->name, text.c_str());
-      return 1;
-    }
-  }
-  if (maxlevel != std::floor(maxlevel) || minlevel != std::floor(minlevel)) {
-    std::fprintf(stderr, "silo: --%s %g: must be a whole number\n",
-                 maxlevel != std::floor(maxlevel) ? "maxlevel" : "minlevel",
-                 maxlevel != std::floor(maxlevel) ? maxlevel : minlevel);
-    return 1;
-  }
-  if (adapt_every != std::floor(adapt_every) || adapt_every < 1 || adapt_every > 64) {
-    std::fprintf(stderr, "silo: --adapt-every %g: must be a whole number from 1 to 64\n", adapt_every);
-    return 1;
-  }
-  s.adapt_every = static_cast<int>(adapt_every);
-  s.maxlevel = static_cast<int>(maxlevel);
-  s.minlevel = static_cast<int>(minlevel);
-  if (const auto e = silo::check(s); !e.empty()) {
-    std::fprintf(stderr, "silo: %s\n", e.c_str());
-    return 1;
-  }
+  if (const auto e = silo::check(s); !e.empty()) return refuse(e);
   if (!(snapshots >= 0.0)) {
-    std::fprintf(stderr, "silo: --snapshots %g: must be a time interval >= 0 (0: none)\n", snapshots);
+    char line[128];
+    std::snprintf(line, sizeof line, "snapshots = %g: must be a time interval >= 0 (0: none)", snapshots);
+    return refuse(line);
+  }
+  if (out.empty()) {
+    std::fprintf(stderr,
+                 "silo: the output directory is required (--out DIR, or out = \"DIR\" in the case file)\n");
     return 1;
   }
   if (!cli::make_directory("silo", "--out", out)) return 1;
+  const std::string resolved = parameters.resolved_text();
+  std::ofstream(out + "/case.toml") << "# the parameters of this run: silo " << out
+                                    << "/case.toml runs it again\n"
+                                    << resolved;
 
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start;
@@ -334,6 +293,7 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof name, "/snapshot_%06.1f.h5", t);
       qf::State state;
       state.set("t", t);
+      state.set("parameters", resolved);
       qf::write_snapshot(out + name, scene.tree, state);
       next_snapshot += snapshots;
     }

@@ -83,45 +83,50 @@ struct Settings {
   int adapt_every = 1;              ///< adapt before every this many steps
 };
 
-/// What is refused: one line naming the parameter, the value and what is allowed.
+/// What is refused: one line naming the parameter (by its case-file key), the value and what
+/// is allowed.
 inline std::string check(const Settings& s) {
   char line[256];
   const auto bad = [&](const char* name, double v, const char* allowed) {
     std::snprintf(line, sizeof line, "%s = %g: %s", name, v, allowed);
     return std::string(line);
   };
-  if (!(s.W > 0 && std::isfinite(s.W))) return bad("--W", s.W, "must be a positive width");
-  if (!(s.H > 0 && std::isfinite(s.H))) return bad("--H", s.H, "must be a positive fill height");
-  if (!(s.L > 0 && s.L < s.W)) return bad("--L", s.L, "must be in (0, W)");
-  if (!(s.mu_s >= 0 && std::isfinite(s.mu_s))) return bad("--mu-s", s.mu_s, "must be >= 0");
-  if (!(s.dmu >= 0 && std::isfinite(s.dmu))) return bad("--dmu", s.dmu, "must be >= 0");
-  if (!(s.i0 > 0 && std::isfinite(s.i0))) return bad("--i0", s.i0, "must be > 0");
-  if (!(s.eta_min > 0 && std::isfinite(s.eta_min))) return bad("--eta-min", s.eta_min, "must be > 0");
-  if (s.eta_max != 0.0 && !(s.eta_max >= s.eta_min && std::isfinite(s.eta_max)))
-    return bad("--eta-max", s.eta_max, "must be at least eta_min");
-  if (!(s.rho_air > 0 && s.rho_air < 1)) return bad("--rho-air", s.rho_air, "must be in (0, 1)");
+  if (!(s.W > 0 && std::isfinite(s.W))) return bad("W", s.W, "must be a positive width");
+  if (!(s.H > 0 && std::isfinite(s.H))) return bad("H", s.H, "must be a positive fill height");
+  if (!(s.L > 0 && s.L < s.W)) {
+    std::snprintf(line, sizeof line, "L = %g: must be in (0, W = %g)", s.L, s.W);
+    return line;
+  }
+  if (!(s.mu_s >= 0 && std::isfinite(s.mu_s))) return bad("mu_s", s.mu_s, "must be >= 0");
+  if (!(s.dmu >= 0 && std::isfinite(s.dmu))) return bad("dmu", s.dmu, "must be >= 0");
+  if (!(s.i0 > 0 && std::isfinite(s.i0))) return bad("i0", s.i0, "must be > 0");
+  if (!(s.eta_min > 0 && std::isfinite(s.eta_min))) return bad("eta_min", s.eta_min, "must be > 0");
+  if (s.eta_max != 0.0 && !(s.eta_max > s.eta_min && std::isfinite(s.eta_max)))
+    return bad("eta_max", s.eta_max, "must be above eta_min (0: 1e4 eta_min)");
+  if (!(s.rho_air > 0 && s.rho_air < 1)) return bad("rho_air", s.rho_air, "must be in (0, 1)");
   if (s.eta_air != 0.0 && !(s.eta_air > 0 && std::isfinite(s.eta_air)))
-    return bad("--eta-air", s.eta_air, "must be > 0");
-  if (!(s.maxlevel >= 5 && s.maxlevel <= 11)) return bad("--maxlevel", s.maxlevel, "must be in 5..11");
+    return bad("eta_air", s.eta_air, "must be > 0");
+  if (!(s.maxlevel >= 5 && s.maxlevel <= 11)) return bad("maxlevel", s.maxlevel, "must be in 5..11");
   if (!(s.minlevel >= 4 && s.minlevel <= s.maxlevel))
-    return bad("--minlevel", s.minlevel, "must be in 4..maxlevel (4: cells of W / 16, the root blocks')");
-  if (!(s.tolerance > 0 && std::isfinite(s.tolerance))) return bad("--tolerance", s.tolerance, "must be > 0");
-  if (!(s.end >= 0 && std::isfinite(s.end))) return bad("--end", s.end, "must be >= 0 (0: 1.5 T0)");
-  if (!(s.cfl > 0 && s.cfl <= 0.5)) return bad("--cfl", s.cfl, "must be in (0, 0.5]");
+    return bad("minlevel", s.minlevel, "must be in 4..maxlevel (4: cells of W / 16, the root blocks')");
+  if (!(s.tolerance > 0 && std::isfinite(s.tolerance))) return bad("tolerance", s.tolerance, "must be > 0");
+  if (!(s.end >= 0 && std::isfinite(s.end))) return bad("end", s.end, "must be >= 0 (0: 1.5 T0)");
+  if (!(s.cfl > 0 && s.cfl <= 0.5)) return bad("cfl", s.cfl, "must be in (0, 0.5]");
   if (!(s.viscous_tolerance > 0 && s.viscous_tolerance < 1))
-    return bad("--viscous-tolerance", s.viscous_tolerance, "must be in (0, 1)");
+    return bad("viscous_tolerance", s.viscous_tolerance, "must be in (0, 1)");
   if (!(s.pressure_tolerance > 0 && s.pressure_tolerance < 1))
-    return bad("--pressure-tolerance", s.pressure_tolerance, "must be in (0, 1)");
+    return bad("pressure_tolerance", s.pressure_tolerance, "must be in (0, 1)");
+  if (!(s.adapt_every >= 1 && s.adapt_every <= 64))
+    return bad("adapt_every", s.adapt_every, "must be in 1..64");
   if (!(s.end_T0 >= 1.0 && std::isfinite(s.end_T0)))
     return bad("end_T0", s.end_T0, "must be at least 1 (T0 is known once it has passed)");
   const double h = s.W / (1 << s.maxlevel);
   const double k = std::round((s.W - s.L) / (2.0 * h));
   if (std::abs(s.W - 2.0 * k * h - s.L) > 0.01) {
-    std::snprintf(
-        line, sizeof line,
-        "--L = %g: the outlet's edges must fall on faces of the finest cells (W / 2^maxlevel = %g): "
-        "the nearest widths are %g and %g",
-        s.L, h, s.W - 2.0 * k * h, s.W - 2.0 * (k - 1) * h);
+    std::snprintf(line, sizeof line,
+                  "L = %g: the outlet's edges must fall on faces of the finest cells (W / 2^maxlevel = %g): "
+                  "the nearest widths are %g and %g",
+                  s.L, h, s.W - 2.0 * k * h, s.W - 2.0 * (k - 1) * h);
     return line;
   }
   return {};
