@@ -329,10 +329,17 @@ private:
     return ok;
   }
 
-  bool read_file(const std::string& path) {
+public:
+  /// Parameters from TOML text (a checkpoint's resolved parameters, say), as from a case
+  /// file named `origin`; false after one line.
+  bool read_text(const std::string& text, const std::string& origin) { return read(text, origin, false); }
+
+private:
+  bool read_file(const std::string& path) { return read({}, path, true); }
+  bool read(const std::string& text, const std::string& path, bool from_file) {
     toml::table table;
     try {
-      table = toml::parse_file(path);
+      table = from_file ? toml::parse_file(path) : toml::parse(text, path);
     } catch (const toml::parse_error& e) {
       const auto& where = e.source().begin;
       std::string what(e.description());

@@ -70,7 +70,8 @@ void write_fields(const std::string& path, const silo::Scene& scene) {
           << t.at(scene.ns.p, b, i, j) << "," << t.at(scene.stripes, b, i, j) << "\n";
 }
 
-void write_outputs(const std::string& out, const silo::Settings& s, const silo::Result& r, double snapshots) {
+void write_outputs(const std::string& out, const silo::Settings& s, const silo::Result& r, double snapshots,
+                   const std::string& restart) {
   const auto& m = r.measures;
   { // discharge.csv
     std::ofstream f(out + "/discharge.csv");
@@ -160,8 +161,9 @@ void write_outputs(const std::string& out, const silo::Settings& s, const silo::
   j["end_time"] = r.time;
   j["mean_leaves"] = r.mean_leaves;
   j["max_leaves"] = r.max_leaves;
-  j["seconds"] = r.seconds;
-  j["cell_steps_per_s"] = r.seconds > 0 ? r.mean_leaves * static_cast<double>(r.steps) / r.seconds : 0.0;
+  j["seconds"] = r.seconds; // a continuation: since its restart
+  j["restarted_from"] = restart.empty() ? nlohmann::json() : nlohmann::json(restart);
+  j["cell_steps_per_s"] = r.seconds > 0 ? r.leaf_steps_timed / r.seconds : 0.0;
   j["failed"] = r.failed;
   if (r.failed) j["failure"] = r.failure;
   j["volume"] = {{"V0", r.V0},
@@ -208,7 +210,7 @@ void write_outputs(const std::string& out, const silo::Settings& s, const silo::
 int main(int argc, char** argv) {
   silo::Settings s;
   std::string out, mix = "arithmetic", walls = "no-slip", at = "stresses";
-  double snapshots = 0.0;
+  double snapshots = 0.0, checkpoint_every = 0.0;
   std::vector<double> field_times = {10.0, 50.0, 100.0};
   bool quiet = false;
   case_file::Parameters parameters("silo");
@@ -232,6 +234,7 @@ int main(int argc, char** argv) {
   parameters.times("profiles", s.profile_times);
   parameters.times("fields", field_times);
   parameters.number("snapshots", snapshots);
+  parameters.number("checkpoint_every", checkpoint_every);
   parameters.number("viscous_tolerance", s.viscous_tolerance);
   parameters.number("pressure_tolerance", s.pressure_tolerance);
   parameters.number("cfl", s.cfl);
@@ -239,7 +242,37 @@ int main(int argc, char** argv) {
   parameters.word("at", at, {"stresses", "cells"});
   parameters.toggle("quiet", quiet);
   parameters.text("out", out);
-  switch (parameters.parse(argc, argv)) {
+  // --restart FILE: the checkpoint's parameters first, then the case file, --set and flags
+  std::string restart;
+  qf::State restart_state;
+  std::unique_ptr<qf::Tree> restart_tree;
+  std::vector<char*> args(argv, argv + argc);
+  for (std::size_t a = 1; a < args.size(); ++a) {
+    if (std::string(args[a]) != "--restart") continue;
+    if (a + 1 >= args.size()) {
+      std::fprintf(stderr, "silo: --restart needs a checkpoint file\n");
+      return 1;
+    }
+    restart = args[a + 1];
+    args.erase(args.begin() + static_cast<std::ptrdiff_t>(a),
+               args.begin() + static_cast<std::ptrdiff_t>(a) + 2);
+    try {
+      auto snap = qf::read_snapshot(restart, qf::vof::intergrid_by_name);
+      restart_state = std::move(snap.state);
+      restart_tree = std::make_unique<qf::Tree>(std::move(snap.tree));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "silo: --restart %s: cannot read the checkpoint (%s)\n", restart.c_str(),
+                   e.what());
+      return 1;
+    }
+    if (!restart_state.has("parameters") || !restart_state.has("silo.next_field")) {
+      std::fprintf(stderr, "silo: --restart %s: not a checkpoint of the silo program\n", restart.c_str());
+      return 1;
+    }
+    if (!parameters.read_text(restart_state.get<std::string>("parameters"), restart)) return 1;
+    break;
+  }
+  switch (parameters.parse(static_cast<int>(args.size()), args.data())) {
   case case_file::Parameters::Status::help:
     return 0;
   case case_file::Parameters::Status::error:
@@ -260,11 +293,19 @@ int main(int argc, char** argv) {
     return 1;
   };
   if (const auto e = silo::check(s); !e.empty()) return refuse(e);
-  if (!(snapshots >= 0.0)) {
-    char line[128];
-    std::snprintf(line, sizeof line, "snapshots = %g: must be a time interval >= 0 (0: none)", snapshots);
-    return refuse(line);
+  if (restart_tree && !silo::same_layout(*restart_tree, s)) {
+    std::fprintf(stderr, "silo: --restart %s: the checkpoint is of another silo (W, H or maxlevel differ)\n",
+                 restart.c_str());
+    return 1;
   }
+  restart_tree.reset();
+  for (const auto& [key, value] :
+       {std::pair{"snapshots", snapshots}, std::pair{"checkpoint_every", checkpoint_every}})
+    if (!(value >= 0.0 && std::isfinite(value))) {
+      char line[128];
+      std::snprintf(line, sizeof line, "%s = %g: must be a time interval >= 0 (0: none)", key, value);
+      return refuse(line);
+    }
   if (out.empty()) {
     std::fprintf(stderr,
                  "silo: the output directory is required (--out DIR, or out = \"DIR\" in the case file)\n");
@@ -278,9 +319,10 @@ int main(int argc, char** argv) {
 
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start;
-  double next_snapshot = 0.0;
+  double next_snapshot = restart.empty() ? 0.0 : restart_state.get<double>("silo.next_snapshot");
   std::sort(field_times.begin(), field_times.end());
-  std::size_t next_field = 0;
+  std::size_t next_field =
+      restart.empty() ? 0 : static_cast<std::size_t>(restart_state.get<std::int64_t>("silo.next_field"));
   const auto each_step = [&](const silo::Scene& scene) {
     const double t = scene.ns.time();
     for (; next_field < field_times.size() && t >= field_times[next_field]; ++next_field) {
@@ -310,13 +352,23 @@ int main(int argc, char** argv) {
   };
   silo::Result r;
   try {
-    r = silo::run(s, each_step);
+    silo::Continuation continuation;
+    continuation.checkpoint_every = checkpoint_every;
+    continuation.checkpoint = out + "/checkpoint.h5";
+    continuation.restart = restart;
+    continuation.final_snapshot = out + "/final.h5";
+    continuation.save = [&](qf::State& st) {
+      st.set("parameters", resolved);
+      st.set("silo.next_snapshot", next_snapshot);
+      st.set("silo.next_field", static_cast<std::int64_t>(next_field));
+    };
+    r = silo::run(s, each_step, continuation);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "\nsilo: %s\n", e.what());
     return 2;
   }
   if (!quiet) std::fprintf(stderr, "\n");
-  write_outputs(out, s, r, snapshots);
+  write_outputs(out, s, r, snapshots, restart);
   if (r.failed) {
     std::fprintf(stderr, "silo: the run failed at t = %g: %s (outputs of the run so far in %s)\n", r.time,
                  r.failure.c_str(), out.c_str());

@@ -39,6 +39,7 @@
 #include <granular/discharge.hpp>
 #include <granular/rheology.hpp>
 #include <quadflow/adapt/wavelet.hpp>
+#include <quadflow/io/snapshot.hpp>
 #include <quadflow/ns/navier_stokes.hpp>
 #include <quadflow/tree/iterate.hpp>
 #include <quadflow/tree/tree.hpp>
@@ -51,6 +52,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -138,6 +140,22 @@ inline double effective_L(const Settings& s) {
   return s.W - 2.0 * std::round((s.W - s.L) / (2.0 * h)) * h;
 }
 
+/// The silo's tree: the domain (root boxes of W / 2, two across) and the options (the
+/// finest cell W / 2^maxlevel).
+inline std::pair<qf::Domain, qf::TreeOptions> tree_layout(const Settings& s) {
+  const double box = 0.5 * s.W;
+  const int ny = static_cast<int>(std::ceil(s.H / box + 0.5));
+  return {qf::Domain{0.0, 0.0, box, 2, ny}, qf::TreeOptions{8, s.maxlevel - 1}};
+}
+
+/// Whether a checkpoint's tree is this silo's (the same layout).
+inline bool same_layout(const qf::Tree& t, const Settings& s) {
+  const auto [d, o] = tree_layout(s);
+  const auto& td = t.domain();
+  return td.box == d.box && td.nx == d.nx && td.ny == d.ny && t.max_level() == o.max_level &&
+         t.block_size() == o.block_size;
+}
+
 /// One row of the per-step table (perfs.tsv).
 struct StepRow : step_record::StepRecord {
   double v_over_v0 = 0.0;
@@ -172,7 +190,8 @@ struct Result {
   long steps = 0;
   double mean_leaves = 0.0;
   std::int64_t max_leaves = 0;
-  double seconds = 0.0, time = 0.0;
+  double seconds = 0.0, time = 0.0; ///< wall seconds of this run (a continuation: since its restart)
+  double leaf_steps_timed = 0.0;    ///< the leaves summed over the steps of those seconds
   std::vector<StepRow> table;
   std::vector<std::vector<ProfilePoint>> profiles; ///< at Settings::profile_times reached
   std::vector<double> profile_times;
@@ -229,28 +248,193 @@ inline std::vector<ProfilePoint> profile(const qf::Tree& t, const qf::NavierStok
   return out;
 }
 
-/// The silo, run as Settings says; each_step (if set) is called after every step.
-inline Result run(const Settings& s, const std::function<void(const Scene&)>& each_step = {}) {
+/// Checkpoints and restarts. A checkpoint is a snapshot (qf::write_snapshot) of the tree,
+/// every field a continuation needs, the solvers' State and the measures so far; it is
+/// taken after the first step past each multiple of checkpoint_every whose count is a
+/// multiple of Settings::rebuild_every (the viscous coarse levels are made at those steps,
+/// so the continuation makes them at the same steps: the same bits). Each replaces the one
+/// before; a run that fails keeps the last.
+struct Continuation {
+  double checkpoint_every = 0.0;        ///< simulated time between checkpoints (0: none)
+  std::string checkpoint;               ///< the checkpoint's path
+  std::string restart;                  ///< continue the run of this checkpoint (empty: start at rest)
+  std::string final_snapshot;           ///< the last state, written here at the end (empty: not written)
+  std::function<void(qf::State&)> save; ///< the caller's own entries, into every file written
+};
+
+/// What the measures need to go on, into a checkpoint's State (entries "silo.*").
+inline void save_measures(const Result& r, double leaf_sum, double end, std::size_t next_profile,
+                          double next_checkpoint, qf::State& st) {
+  st.set("silo.V0", r.V0);
+  st.set("silo.t", r.t);
+  st.set("silo.v", r.v);
+  st.set("silo.outflow", r.outflow);
+  st.set("silo.divergence_total", r.divergence_total);
+  st.set("silo.worst", std::vector<double>{r.worst_residual, r.worst_gauge_gap, r.worst_excess});
+  st.set("silo.every_solve_converged", std::int64_t(r.every_solve_converged));
+  st.set("silo.leaf_sum", leaf_sum);
+  st.set("silo.max_leaves", std::int64_t(r.max_leaves));
+  st.set("silo.end", end);
+  st.set("silo.next_profile", std::int64_t(next_profile));
+  st.set("silo.next_checkpoint", next_checkpoint);
+  std::vector<double> surface_t, heights;
+  for (const auto& sf : r.surfaces) {
+    surface_t.push_back(sf.t);
+    heights.insert(heights.end(), sf.height.begin(), sf.height.end());
+  }
+  st.set("silo.surface_t", surface_t);
+  st.set("silo.surface_height", heights);
+  std::vector<double> profile_sizes, points;
+  for (const auto& pr : r.profiles) {
+    profile_sizes.push_back(static_cast<double>(pr.size()));
+    for (const auto& q : pr) {
+      const std::string line = q.line;
+      points.insert(points.end(), {line == "S1"   ? 0.0
+                                   : line == "S2" ? 1.0
+                                                  : 2.0,
+                                   q.s, q.x, q.y, q.u, q.v, q.p});
+    }
+  }
+  st.set("silo.profile_times", r.profile_times);
+  st.set("silo.profile_sizes", profile_sizes);
+  st.set("silo.profile_points", points);
+  // the per-step table, a column per entry (not the wall seconds: a snapshot holds what
+  // the same input reproduces, bit for bit)
+  std::vector<double> col[15];
+  for (const auto& row : r.table) {
+    const double values[15] = {static_cast<double>(row.step),
+                               row.t,
+                               row.dt,
+                               static_cast<double>(row.leaves),
+                               static_cast<double>(row.viscous.cycles),
+                               static_cast<double>(row.viscous.iterations),
+                               row.viscous.residual_after,
+                               static_cast<double>(row.viscous_retried),
+                               static_cast<double>(row.pressure.cycles),
+                               static_cast<double>(row.pressure.iterations),
+                               row.pressure.residual_after,
+                               static_cast<double>(row.pressure_retried),
+                               row.v_over_v0,
+                               static_cast<double>(row.viscous.converged + 2 * row.pressure.converged),
+                               static_cast<double>(row.failed)};
+    for (int k = 0; k < 15; ++k) col[k].push_back(values[k]);
+  }
+  for (int k = 0; k < 15; ++k) st.set("silo.table." + std::to_string(k), col[k]);
+  std::string joined;
+  for (const auto& row : r.table) joined += std::string(row.limit) + "\n";
+  st.set("silo.table.limit", joined);
+}
+
+/// The entries of save_measures back into r and the loop's variables.
+inline void load_measures(const qf::State& st, Result& r, double& leaf_sum, double& end,
+                          std::size_t& next_profile, double& next_checkpoint, std::size_t columns) {
+  r.V0 = st.get<double>("silo.V0");
+  r.t = st.get<std::vector<double>>("silo.t");
+  r.v = st.get<std::vector<double>>("silo.v");
+  r.outflow = st.get<std::vector<double>>("silo.outflow");
+  r.divergence_total = st.get<double>("silo.divergence_total");
+  const auto& worst = st.get<std::vector<double>>("silo.worst");
+  r.worst_residual = worst.at(0);
+  r.worst_gauge_gap = worst.at(1);
+  r.worst_excess = worst.at(2);
+  r.every_solve_converged = st.get<std::int64_t>("silo.every_solve_converged") != 0;
+  leaf_sum = st.get<double>("silo.leaf_sum");
+  r.max_leaves = st.get<std::int64_t>("silo.max_leaves");
+  end = st.get<double>("silo.end");
+  next_profile = static_cast<std::size_t>(st.get<std::int64_t>("silo.next_profile"));
+  next_checkpoint = st.get<double>("silo.next_checkpoint");
+  const auto& surface_t = st.get<std::vector<double>>("silo.surface_t");
+  const auto& heights = st.get<std::vector<double>>("silo.surface_height");
+  if (heights.size() != surface_t.size() * columns)
+    throw std::runtime_error("silo restart: the checkpoint's free surfaces do not fit this silo's columns");
+  r.surfaces.clear();
+  for (std::size_t k = 0; k < surface_t.size(); ++k)
+    r.surfaces.push_back(
+        {surface_t[k],
+         std::vector<double>(heights.begin() + static_cast<std::ptrdiff_t>(k * columns),
+                             heights.begin() + static_cast<std::ptrdiff_t>((k + 1) * columns))});
+  r.profile_times = st.get<std::vector<double>>("silo.profile_times");
+  const auto& sizes = st.get<std::vector<double>>("silo.profile_sizes");
+  const auto& points = st.get<std::vector<double>>("silo.profile_points");
+  r.profiles.clear();
+  std::size_t at = 0;
+  static const char* const lines[] = {"S1", "S2", "H1"};
+  for (const double n : sizes) {
+    std::vector<ProfilePoint> pr;
+    for (std::size_t q = 0; q < static_cast<std::size_t>(n); ++q, at += 7)
+      pr.push_back({lines[static_cast<int>(points.at(at))], points.at(at + 1), points.at(at + 2),
+                    points.at(at + 3), points.at(at + 4), points.at(at + 5), points.at(at + 6)});
+    r.profiles.push_back(std::move(pr));
+  }
+  std::vector<std::vector<double>> col(15);
+  for (int k = 0; k < 15; ++k) col[k] = st.get<std::vector<double>>("silo.table." + std::to_string(k));
+  // the limits' words, interned: StepRecord::limit points at a string that lives on
+  static std::vector<std::unique_ptr<std::string>> words;
+  std::istringstream limits(st.get<std::string>("silo.table.limit"));
+  r.table.clear();
+  for (std::size_t n = 0; n < col[0].size(); ++n) {
+    StepRow row;
+    row.step = static_cast<long>(col[0][n]);
+    row.t = col[1][n];
+    row.dt = col[2][n];
+    row.leaves = static_cast<std::int64_t>(col[3][n]);
+    row.viscous.cycles = static_cast<int>(col[4][n]);
+    row.viscous.iterations = static_cast<int>(col[5][n]);
+    row.viscous.residual_after = col[6][n];
+    row.viscous_retried = col[7][n] != 0.0;
+    row.pressure.cycles = static_cast<int>(col[8][n]);
+    row.pressure.iterations = static_cast<int>(col[9][n]);
+    row.pressure.residual_after = col[10][n];
+    row.pressure_retried = col[11][n] != 0.0;
+    row.v_over_v0 = col[12][n];
+    row.seconds = std::numeric_limits<double>::quiet_NaN(); // timed by the run before
+    const int converged = static_cast<int>(col[13][n]);
+    row.viscous.converged = converged & 1;
+    row.pressure.converged = (converged & 2) != 0;
+    row.failed = col[14][n] != 0.0;
+    std::string word;
+    std::getline(limits, word);
+    const auto it = std::find_if(words.begin(), words.end(), [&](const auto& w) { return *w == word; });
+    row.limit = (it != words.end() ? *it : words.emplace_back(std::make_unique<std::string>(word)))->c_str();
+    r.table.push_back(row);
+  }
+}
+
+/// The silo, run as Settings says (continued from a checkpoint, and checkpointed, as
+/// `continuation` says); each_step (if set) is called after every step.
+inline Result run(const Settings& s, const std::function<void(const Scene&)>& each_step = {},
+                  const Continuation& continuation = {}) {
   if (const auto e = check(s); !e.empty()) throw std::invalid_argument(e);
   Result r;
   r.effective_L = effective_L(s);
   r.eta_max = s.eta_max > 0 ? s.eta_max : 1e4 * s.eta_min;
   r.eta_air = s.eta_air > 0 ? s.eta_air : 1e-2 * s.eta_min;
-  const double box = 0.5 * s.W;
-  const int ny = static_cast<int>(std::ceil(s.H / box + 0.5));
-  const double Y = box * ny;
+  const auto [domain, options] = tree_layout(s);
+  const double box = domain.box, Y = box * domain.ny;
   const int top_level = s.maxlevel - 1, bottom_level = s.minlevel - 1; // cell levels in boxes of W / 2
   const double h_min = box / (1 << top_level);
   r.finest_h = h_min;
   const double x0 = 0.5 * (s.W - r.effective_L), x1 = 0.5 * (s.W + r.effective_L);
   const double p_outlet = s.rho_air * Y; // p_air(0)
 
-  auto tree = std::make_unique<qf::Tree>(qf::Domain{0.0, 0.0, box, 2, ny}, qf::TreeOptions{8, top_level});
+  const bool restart = !continuation.restart.empty();
+  std::unique_ptr<qf::Tree> tree;
+  qf::State restart_state;
+  if (restart) {
+    auto snap = qf::read_snapshot(continuation.restart, qf::vof::intergrid_by_name);
+    if (!same_layout(snap.tree, s))
+      throw std::runtime_error("silo restart: " + continuation.restart +
+                               " holds another silo's tree (its W, H or maxlevel differ)");
+    tree = std::make_unique<qf::Tree>(std::move(snap.tree));
+    restart_state = std::move(snap.state);
+  } else {
+    tree = std::make_unique<qf::Tree>(domain, options);
+  }
   qf::Tree& t = *tree;
   const int B = t.block_size();
   // the starting tree: uniform at the coarsest level (the root blocks' if minlevel is 4)
   const int start_level = s.uniform ? top_level : bottom_level;
-  for (;;) {
+  for (; !restart;) {
     const auto st = t.adapt_cells([&](std::int32_t b, int, int) {
       return t.level(b) < start_level ? qf::Decision::refine : qf::Decision::keep;
     });
@@ -268,7 +452,9 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   // eta changes everywhere at every step: the viscous coarse levels are made every 8 steps
   // (a third less time, 3% more iterations, Qbar unchanged to 4 digits at maxlevel 6)
   params.viscous_rebuild_every = s.rebuild_every;
-  qf::NavierStokes ns(t, params);
+  auto owned_ns = restart ? std::make_unique<qf::NavierStokes>(t, params, restart_state)
+                          : std::make_unique<qf::NavierStokes>(t, params);
+  qf::NavierStokes& ns = *owned_ns;
 
   // walls
   for (const auto side : {qf::Side::left, qf::Side::right}) {
@@ -288,7 +474,13 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   t.set_bc(ns.u.y, qf::Side::top, qf::neumann(0.0));
   t.set_bc(ns.p, qf::Side::top, qf::dirichlet(0.0));
 
-  auto c = t.add_scalar("c", qf::vof::intergrid_fraction());
+  const auto field = [&](const std::string& name, qf::InterGrid ops) {
+    if (!restart) return t.add_scalar(name, std::move(ops));
+    const auto f = t.find_scalar(name);
+    if (f.id < 0) throw std::runtime_error("silo restart: the checkpoint has no field '" + name + "'");
+    return f;
+  };
+  auto c = field("c", qf::vof::intergrid_fraction());
   const auto p_air = [&](double y) { return s.rho_air * (Y - y); };
   const auto set_initial = [&](qf::Tree& tr) {
     for (const auto b : tr.leaves())
@@ -308,23 +500,24 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   wp.max_level = top_level;
   wp.forced.push_back(
       {x0 - 0.5 * r.effective_L, -1.0, x1 + 0.5 * r.effective_L, 0.5 * r.effective_L, top_level});
-  if (!s.uniform) {
+  if (restart) {
+  } else if (!s.uniform) {
     const std::vector<qf::WaveletField> initial{{c, s.tolerance}};
     qf::adapt_wavelet_to(t, initial, wp, set_initial);
   } else {
     set_initial(t);
   }
   // the hydrostatic start of the two layers
-  for (std::int32_t b = 0; b < t.blocks(); ++b)
+  for (std::int32_t b = 0; !restart && b < t.blocks(); ++b)
     for (int j = -qf::Tree::G; j < B + qf::Tree::G; ++j)
       for (int i = -qf::Tree::G; i < B + qf::Tree::G; ++i) {
         const double y = t.y(b, j);
         t.at(ns.p, b, i, j) = y > s.H ? p_air(y) : p_air(s.H) + (s.H - y);
       }
   // stripes: bands of H / 10, alternately marked
-  auto stripes = t.add_scalar("stripes");
+  auto stripes = field("stripes", qf::InterGrid{});
   for (const auto b : t.leaves())
-    for (int j = 0; j < B; ++j)
+    for (int j = 0; j < B && !restart; ++j)
       for (int i = 0; i < B; ++i) {
         const int band = static_cast<int>(std::floor(t.y(b, j) / (0.1 * s.H)));
         t.at(stripes, b, i, j) = (band % 2 == 0 ? 1.0 : 0.0) * t.at(c, b, i, j);
@@ -358,21 +551,37 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
       const auto st = qf::adapt_wavelet(t, criterion, wp);
       if (st.refined + st.coarsened > 0) n.adapted();
     });
-  ns.refresh();
-
-  r.V0 = vof.volume();
-  r.t.push_back(0.0);
-  r.v.push_back(1.0);
-  r.outflow.push_back(0.0);
-  r.surfaces.push_back({0.0, column_heights(t, c, s.W, h_min)});
+  double end = s.end, leaf_sum = 0.0, next_checkpoint = continuation.checkpoint_every;
+  std::size_t next_profile = 0;
+  // the stripes and the measures so far go into every checkpoint
+  ns.register_state(
+      "silo", {stripes}, {},
+      [&](qf::State& st) { save_measures(r, leaf_sum, end, next_profile, next_checkpoint, st); },
+      [&](const qf::State& st) {
+        load_measures(st, r, leaf_sum, end, next_profile, next_checkpoint,
+                      static_cast<std::size_t>(std::lround(s.W / h_min)));
+      });
+  if (restart) {
+    ns.resume(restart_state);
+    if (s.end > 0) end = s.end; // a continuation may end elsewhere than its checkpoint's run
+  } else {
+    ns.refresh();
+    r.V0 = vof.volume();
+    r.t.push_back(0.0);
+    r.v.push_back(1.0);
+    r.outflow.push_back(0.0);
+    r.surfaces.push_back({0.0, column_heights(t, c, s.W, h_min)});
+  }
   const double max_time =
       s.end > 0 ? s.end : (s.max_time > 0 ? s.max_time : 20.0 * r.V0 / std::pow(r.effective_L, 1.5));
-  double end = s.end;
-  std::size_t next_profile = 0;
   std::vector<double> profile_times = s.profile_times;
   std::sort(profile_times.begin(), profile_times.end());
-  double leaf_sum = 0.0;
-  std::vector<double> scratch;
+  const auto write = [&](const std::string& path) {
+    qf::State st;
+    ns.checkpoint(st);
+    if (continuation.save) continuation.save(st);
+    qf::write_snapshot(path, t, st, qf::SnapshotFields::restart);
+  };
   const auto start = std::chrono::steady_clock::now();
   for (;;) {
     const double limit = end > 0 ? end : max_time;
@@ -402,6 +611,7 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
                               !row.viscous_retried && !row.pressure_retried;
     r.table.push_back(row);
     leaf_sum += static_cast<double>(row.leaves);
+    r.leaf_steps_timed += static_cast<double>(row.leaves);
     r.max_leaves = std::max(r.max_leaves, row.leaves);
     r.t.push_back(ns.time());
     r.v.push_back(volume / r.V0);
@@ -421,12 +631,18 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
       if (std::isfinite(m.T0)) end = s.end_T0 * m.T0;
     }
     if (each_step) each_step(Scene{t, ns, c, stripes, r, end});
+    if (continuation.checkpoint_every > 0 && ns.time() >= next_checkpoint &&
+        ns.steps() % s.rebuild_every == 0) {
+      while (next_checkpoint <= ns.time()) next_checkpoint += continuation.checkpoint_every;
+      write(continuation.checkpoint);
+    }
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.time = ns.time();
   r.steps = ns.steps();
   r.mean_leaves = r.steps > 0 ? leaf_sum / static_cast<double>(r.steps) : static_cast<double>(t.leaf_cells());
   if (r.surfaces.back().t < ns.time()) r.surfaces.push_back({ns.time(), column_heights(t, c, s.W, h_min)});
+  if (!r.failed && !continuation.final_snapshot.empty()) write(continuation.final_snapshot);
   r.measures = granular::measure_discharge(r.t, r.v, r.V0);
   if (std::isfinite(r.measures.T0)) {
     std::size_t first = 0;

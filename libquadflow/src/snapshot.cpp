@@ -100,8 +100,17 @@ void check_link_name(const Context& cx, const std::string& kind, const std::stri
     cx.fail(kind + " name '" + name + "' cannot be stored (empty, \".\" or containing '/')");
 }
 
+/// Dataset creation without modification times (HDF5 stores them by default): the same
+/// data make the same file, byte for byte, so that two runs' snapshots compare with cmp.
+H5Handle untimed_dataset(const Context& cx) {
+  H5Handle dcpl = cx.check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "cannot create a property list");
+  cx.check(H5Pset_obj_track_times(dcpl.get(), false), "cannot turn off the datasets' times");
+  return dcpl;
+}
+
 H5Handle create_group(const Context& cx, hid_t loc, const std::string& name, bool ordered) {
   H5Handle gcpl = cx.check(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, "cannot create a property list");
+  cx.check(H5Pset_obj_track_times(gcpl.get(), false), "cannot turn off the times of /" + name);
   if (ordered)
     cx.check(H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
              "cannot track creation order of /" + name);
@@ -133,9 +142,9 @@ H5Handle string_type(const Context& cx, const std::string& s, const std::string&
 void write_dataset(const Context& cx, hid_t loc, const std::string& name, hid_t file_type, hid_t mem,
                    std::initializer_list<hsize_t> dims, const void* data, const std::string& what) {
   H5Handle space = simple_space(cx, dims, what);
-  H5Handle ds =
-      cx.check(H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-               H5Dclose, "cannot create dataset " + what);
+  H5Handle ds = cx.check(H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                    untimed_dataset(cx).get(), H5P_DEFAULT),
+                         H5Dclose, "cannot create dataset " + what);
   hsize_t count = 1;
   for (auto d : dims) count *= d;
   if (count > 0)
@@ -449,7 +458,7 @@ void write_h5(const Context& cx, const std::string& file, const Tree& tree, cons
                 data = &v;
               }
               H5Handle ds = cx.check(H5Dcreate2(g.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                                H5P_DEFAULT, H5P_DEFAULT),
+                                                untimed_dataset(cx).get(), H5P_DEFAULT),
                                      H5Dclose, "cannot create dataset " + what);
               cx.check(H5Dwrite(ds.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "cannot write " + what);
             }
@@ -657,6 +666,22 @@ Snapshot read_file(const Context& cx, const InterGridResolver& resolve) {
 }
 
 } // namespace
+
+void write_snapshot(const std::string& path, const Tree& tree, const State& state, SnapshotFields fields) {
+  if (fields == SnapshotFields::all) return write_snapshot(path, tree, state);
+  const auto names = [&](const char* entry) {
+    if (!state.has(entry))
+      throw std::runtime_error("write_snapshot: " + path + ": a restart's fields need the State entry '" +
+                               std::string(entry) + "' (NavierStokes::checkpoint)");
+    std::vector<std::string> list;
+    std::istringstream in(state.get<std::string>(entry));
+    for (std::string w; in >> w;) list.push_back(w);
+    return list;
+  };
+  Tree kept = tree;
+  kept.retain_fields(names("restart.cells"), names("restart.faces"));
+  write_snapshot(path, kept, state);
+}
 
 std::string xdmf_path(const std::string& path) {
   return std::filesystem::path(path).replace_extension(".xmf").string();

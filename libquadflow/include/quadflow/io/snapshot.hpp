@@ -22,6 +22,8 @@
 // Whole padded blocks are stored, ghosts and refined blocks too, because a restart must see
 // the same bits the writer saw, including values a kernel reads before the next ghost fill.
 // No compression: checkpoints are written often and read rarely, and speed matters more.
+// No modification times (HDF5 stores them by default): the same tree and State make the
+// same bytes, so that two runs' snapshots compare with cmp.
 //
 // Boundary conditions hold std::function and are not stored: after read_snapshot the
 // program sets them again (set_bc), as it did after creating its fields. Inter-grid
@@ -49,6 +51,13 @@ inline constexpr int snapshot_format_version = 1;
 /// names become HDF5 link names, so they must be non-empty, hold no '/' and not be "."; a
 /// cell field may not be named "points" or "quads" (the viewer's datasets).
 void write_snapshot(const std::string& path, const Tree& tree, const State& state);
+
+/// Which fields a snapshot holds: every one, or those a restart keeps (the State's entries
+/// "restart.cells" and "restart.faces", as NavierStokes::checkpoint lists them): a checkpoint
+/// without the solvers' work fields is smaller, and two runs that reach the same state write
+/// the same bytes whatever their work fields hold.
+enum class SnapshotFields { all, restart };
+void write_snapshot(const std::string& path, const Tree& tree, const State& state, SnapshotFields fields);
 
 struct Snapshot {
   Tree tree;
