@@ -4,13 +4,14 @@
 #   make bench      the benchmark programs, JSON into out/bench/
 #   make asan       the whole test suite under AddressSanitizer + UBSan, in build-asan/
 #   make silo       the default continuum silo, outputs and plots in out/silo/
+#   make beverloo   the silo's Beverloo series and fit, in out/beverloo/
 #   make install    PREFIX=/usr/local
 
 JOBS   ?= $(shell nproc)
 PREFIX ?= /usr/local
 BUILD  ?= build
 
-.PHONY: all deps configure build test validate bench asan install clean silo
+.PHONY: all deps configure build test validate bench asan install clean silo beverloo
 
 all: build
 
@@ -59,6 +60,17 @@ silo: build
 	@$(BUILD)/examples/silo --maxlevel 7 --out out/silo
 	@/usr/bin/python3 examples/silo/plot_silo.py out/silo
 	@echo "make silo: outputs and plots (discharge.png, free_surfaces.png, profiles_t10.png, fields_t*.png) in out/silo/"
+
+# the Beverloo series (scripts/beverloo.py): the study's seven outlets, JOBS runs at a time
+# (2 unless JOBS is given), each to T0, fitted to Qbar = C (L/d - k)^(3/2); beverloo.json
+# and beverloo.png in out/beverloo/. Options (make variables):
+#   make beverloo W=180 MU_S=0.32 DMU=0.88 MIX=harmonic WALLS=free-slip MAXLEVEL=7
+BEVERLOO_JOBS = $(if $(filter command line environment,$(origin JOBS)),$(JOBS),2)
+beverloo: build
+	@scripts/install-deps.sh plots
+	@/usr/bin/python3 scripts/beverloo.py --jobs $(BEVERLOO_JOBS) --silo $(BUILD)/examples/silo --out out/beverloo \
+	  $(if $(W),--W $(W)) $(if $(MU_S),--mu-s $(MU_S)) $(if $(DMU),--dmu $(DMU)) $(if $(MIX),--mix $(MIX)) \
+	  $(if $(WALLS),--walls $(WALLS)) $(if $(MAXLEVEL),--maxlevel $(MAXLEVEL))
 
 clean:
 	rm -rf $(BUILD) build-asan

@@ -13,7 +13,8 @@
 //   word    one of a list of words (TOML string)
 //   toggle  true or false (TOML boolean; as a flag `--uniform` alone means true, in
 //           `--set uniform=false` the word)
-//   times   numbers >= 0 (a TOML array, or one number; on the command line `10,20.5`)
+//   times   numbers >= 0 (a TOML array, or one number; on the command line `10,20.5`; an
+//           empty array or text: none)
 //   text    any text (TOML string), e.g. the output directory
 // Ranges and relations between parameters are the program's to check after parse(), with
 // origin(key) saying where the value came from, for the message.
@@ -260,8 +261,11 @@ private:
       ok = text == "true" || text == "false";
       if (ok) *static_cast<bool*>(p.target) = text == "true";
       break;
-    case Kind::times:
-      ok = cli::number_list(text, *static_cast<std::vector<double>*>(p.target));
+    case Kind::times: // an empty text: none
+      if (text.empty())
+        static_cast<std::vector<double>*>(p.target)->clear();
+      else
+        ok = cli::number_list(text, *static_cast<std::vector<double>*>(p.target));
       break;
     case Kind::text:
       *static_cast<std::string*>(p.target) = text;
@@ -301,7 +305,7 @@ private:
     case Kind::times: {
       std::vector<double> list;
       if (const auto* array = node.as_array()) {
-        ok = !array->empty();
+        ok = true; // [] is none
         for (const auto& item : *array) {
           ok = ok && as_number(item, v) && v >= 0.0;
           list.push_back(v);

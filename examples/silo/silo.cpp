@@ -7,7 +7,8 @@
 // `_` as `-`): W 90, H 90, L 14.0625, mu_s 0.32, dmu 0.28, i0 0.4, eta_min 1, eta_max
 // (0: 1e4 eta_min), rho_air 0.01, eta_air (0: 0.01 eta_min), mix arithmetic|harmonic,
 // maxlevel 6, minlevel 4, tolerance 0.01, uniform false, walls
-// no-slip|free-slip|free-slip-sides, end (0: 1.5 T0), profiles [10], fields [10, 50, 100],
+// no-slip|free-slip|free-slip-sides, end (0: end_T0 T0), end_T0 1.5, profiles [10],
+// fields [10, 50, 100],
 // snapshots 0 (an interval, 0: none), viscous_tolerance 1e-6, pressure_tolerance 1e-6,
 // cfl 0.5, adapt_every 1, at stresses|cells, quiet false, out (the output directory).
 // Flags and --set override the case file.
@@ -231,6 +232,7 @@ int main(int argc, char** argv) {
   parameters.toggle("uniform", s.uniform);
   parameters.word("walls", walls, {"no-slip", "free-slip", "free-slip-sides"});
   parameters.number("end", s.end);
+  parameters.number("end_T0", s.end_T0);
   parameters.times("profiles", s.profile_times);
   parameters.times("fields", field_times);
   parameters.number("snapshots", snapshots);

@@ -465,9 +465,11 @@ StepStats NavierStokes::step() {
                   for (int i = 0; i < B; ++i) v[i + j * P] = -f[i + j * P] * dt_ / r[i + j * P];
               }
             });
-          return m == Method::multigrid ? viscosity_->solve(viscous_params)
-                 : m == Method::cg      ? viscosity_->solve_cg(viscous_params)
-                                        : viscosity_->solve_bicgstab(viscous_params);
+          MGParams mp = viscous_params; // a retry may take more cycles
+          if (attempts > 1) mp.max_cycles *= params_.retry_cycles_factor;
+          return m == Method::multigrid ? viscosity_->solve(mp)
+                 : m == Method::cg      ? viscosity_->solve_cg(mp)
+                                        : viscosity_->solve_bicgstab(mp);
         },
         st.viscous_retried);
     for_each_leaf(t_, [&](std::int32_t b) {
@@ -488,9 +490,11 @@ StepStats NavierStokes::step() {
   face_velocity(dt_);
   st.pressure = solve_with_retry(
       "pressure", params_.pressure_method, params_.pressure_retry,
-      [&](Method m, bool reset) {
+      [&, attempt = 0](Method m, bool reset) mutable {
         if (reset) std::fill(t_.data(p).begin(), t_.data(p).end(), 0.0);
-        return projection_->solve(dt_, params_.pressure, m);
+        MGParams mp = params_.pressure; // a retry may take more cycles
+        if (attempt++ > 0) mp.max_cycles *= params_.retry_cycles_factor;
+        return projection_->solve(dt_, mp, m);
       },
       st.pressure_retried);
   projection_->correct(dt_, u);

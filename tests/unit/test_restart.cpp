@@ -139,6 +139,7 @@ TEST(Restart, FailedSolvesAreRetriedThenStopTheRun) {
   auto t = box();
   qf::NSParams p = params();
   p.pressure.max_cycles = 1; // one cycle cannot reach 1e-6 from rest under gravity
+  p.retry_cycles_factor = 1; // nor can the retry's one
   p.max_failed_steps = 2;
   std::vector<std::string> log;
   p.log = [&](const std::string& line) { log.push_back(line); };

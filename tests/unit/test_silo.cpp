@@ -55,7 +55,7 @@ TEST(Silo, OutletWidthsSnapToTheFinestFaces) {
   EXPECT_TRUE(silo::check(s).empty());
   EXPECT_DOUBLE_EQ(silo::effective_L(s), 14.0625);
   s.L = 14.1; // 0.0375 d off
-  EXPECT_NE(silo::check(s).find("--L = 14.1"), std::string::npos) << silo::check(s);
+  EXPECT_NE(silo::check(s).find("L = 14.1"), std::string::npos) << silo::check(s);
   s.L = 14.0625;
   s.maxlevel = 5; // 14.0625 = 5 cells of 2.8125 d: its edges fall mid-cell
   EXPECT_FALSE(silo::check(s).empty());

@@ -97,6 +97,11 @@ struct NSParams {
   /// of a closed box is singular, which CG's Galerkin preconditioner cannot take, so its
   /// retry is the multigrid-preconditioned BiCGStab
   Method pressure_retry = Method::bicgstab, viscous_retry = Method::cg;
+  /// the retry's cycle cap is the first attempt's times this: a retry is the slower, surer
+  /// method, and one that stops at the first attempt's cap fails where more cycles converge
+  /// (measured: the silo with L = 11.25 d at maxlevel 6, CG at 1.3e-6 against its 1e-6
+  /// target after 30 cycles, converged within 120, where the run stopped at t = 3.6 before)
+  int retry_cycles_factor = 4;
   int max_failed_steps = 3; ///< failed steps in a row before step() throws SolveFailure
   /// While eta (or rho / dt) changes on an unchanged tree, the viscous solver's coarse levels
   /// (the Galerkin stencils, the coarsest factorisation) are made again only at the steps s

@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""The Beverloo series of the continuum silo: the study's outlets, run in parallel, fitted.
+
+    python3 scripts/beverloo.py [--jobs 2] [--W 90] [--mu-s 0.32] [--dmu 0.28]
+        [--mix arithmetic|harmonic] [--walls no-slip|free-slip|free-slip-sides]
+        [--maxlevel N] [--outlets 5.625,8.4375,...] [--silo build/examples/silo]
+        [--out out/beverloo]
+
+Runs `silo` once per outlet width L (the study's L/d = 5.625, 8.4375, 11.25, 14.0625,
+16.875, 19.6875, 22.5 by default), each on one thread, --jobs of them at a time, each to T0
+(end_T0 = 1: the discharge, not the creep after it), into OUT/L_<L>/. The finest cell is
+W / 2^maxlevel (default 6 for W = 90 d, 7 for W = 180 d: cells of 1.41 d either way).
+
+A run whose rate is not steady is marked and left out of the fit: the slopes of the two
+halves of the Qbar window (0.9 >= V/V0 >= 0.4) differing by more than 10% of Qbar (a jam
+or an intermittent flow), or a run that never reached V/V0 = 0.4 (no Qbar). The others are
+fitted to the 2D Beverloo law
+
+    Qbar = C (L/d - k)^(3/2)      (Q = C sqrt(g) (L - k d)^(3/2), Qbar = Q / (sqrt(g) d^(3/2)))
+
+by least squares on Qbar (Gauss-Newton from the straight-line fit of Qbar^(2/3) against
+L/d), with the standard errors of C and k from the residuals (the diagonal of
+s^2 (J^T J)^-1, s^2 the residual variance with n - 2 degrees of freedom; none with 2 runs).
+
+Writes OUT/beverloo.json: C, k, C_error, k_error, the settings, and per run L, qbar, its
+two halves, steady, evacuated_fraction (at T0), T0, seconds (wall), steps, mean_leaves;
+and OUT/beverloo.png: Qbar against L/d with the fit. Exit 1 on bad options (one line),
+2 if a run failed or fewer than two runs are steady.
+"""
+import argparse
+import concurrent.futures
+import json
+import math
+import os
+import subprocess
+import sys
+
+STUDY_OUTLETS = [5.625, 8.4375, 11.25, 14.0625, 16.875, 19.6875, 22.5]
+
+
+def options():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--jobs", type=int, default=int(os.environ.get("JOBS", "2")))
+    p.add_argument("--W", type=float, default=90.0)
+    p.add_argument("--mu-s", type=float, default=0.32)
+    p.add_argument("--dmu", type=float, default=0.28)
+    p.add_argument("--mix", default="arithmetic")
+    p.add_argument("--walls", default="no-slip")
+    p.add_argument("--maxlevel", type=int, default=0, help="0: 6 + log2(W / 90)")
+    p.add_argument("--outlets", default=",".join(str(x) for x in STUDY_OUTLETS))
+    p.add_argument("--silo", default="build/examples/silo")
+    p.add_argument("--out", default="out/beverloo")
+    a = p.parse_args()
+    bad = None
+    try:
+        a.outlets = [float(x) for x in a.outlets.split(",")]
+    except ValueError:
+        bad = "--outlets %s: must be widths in d separated by commas" % a.outlets
+    if a.jobs < 1:
+        bad = "--jobs %d: must be at least 1" % a.jobs
+    elif a.mix not in ("arithmetic", "harmonic"):
+        bad = "--mix %s: must be arithmetic or harmonic" % a.mix
+    elif a.walls not in ("no-slip", "free-slip", "free-slip-sides"):
+        bad = "--walls %s: must be no-slip, free-slip or free-slip-sides" % a.walls
+    elif not os.access(a.silo, os.X_OK):
+        bad = "--silo %s: not an executable (build it: make build)" % a.silo
+    if bad:
+        print("beverloo: " + bad, file=sys.stderr)
+        sys.exit(1)
+    if a.maxlevel == 0:
+        a.maxlevel = 6 + round(math.log2(a.W / 90.0))
+    return a
+
+
+def command(a, L):
+    return [a.silo, "--W", repr(a.W), "--L", repr(L), "--mu-s", repr(a.mu_s), "--dmu", repr(a.dmu),
+            "--mix", a.mix, "--walls", a.walls, "--maxlevel", str(a.maxlevel), "--end-T0", "1",
+            "--fields", "", "--profiles", "10", "--quiet", "--out", run_dir(a, L)]
+
+
+def run_dir(a, L):
+    return os.path.join(a.out, "L_%g" % L)
+
+
+def check_all(a):
+    """Every run's parameters are accepted before any is started (the silo refuses an
+    outlet off the finest faces in one line, writing nothing)."""
+    for L in a.outlets:
+        c = command(a, L)
+        c[c.index("--out") + 1] = os.path.join(a.out, ".check")
+        c += ["--end", "1e-300"]
+        r = subprocess.run(c, capture_output=True, text=True)
+        if r.returncode == 1:
+            print("beverloo: L = %g: %s" % (L, r.stderr.strip()), file=sys.stderr)
+            sys.exit(1)
+    subprocess.run(["rm", "-rf", os.path.join(a.out, ".check")])
+
+
+def run_one(a, L):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    r = subprocess.run(command(a, L), capture_output=True, text=True, env=env)
+    summary_path = os.path.join(run_dir(a, L), "summary.json")
+    if r.returncode != 0 or not os.path.exists(summary_path):
+        return {"L": L, "failed": True, "message": (r.stderr or r.stdout).strip()}
+    with open(summary_path) as f:
+        s = json.load(f)
+    q, q1, q2 = s["qbar"], s["qbar_first_half"], s["qbar_second_half"]
+    steady = (q is not None and q1 is not None and q2 is not None and not s["qbar_partial"]
+              and abs(q1 - q2) <= 0.10 * q)
+    return {"L": s["effective_L"], "qbar": q, "qbar_first_half": q1, "qbar_second_half": q2,
+            "steady": bool(steady), "evacuated_fraction": s["evacuated_fraction"], "T0": s["T0"],
+            "seconds": s["seconds"], "steps": s["steps"], "mean_leaves": s["mean_leaves"],
+            "failed": False}
+
+
+def fit(Ls, Qs):
+    """C, k and their standard errors for Q = C (L - k)^1.5 (least squares on Q)."""
+    import numpy as np
+    L, Q = np.asarray(Ls, float), np.asarray(Qs, float)
+    # start: Q^(2/3) = C^(2/3) (L - k), a straight line
+    slope, intercept = np.polyfit(L, Q ** (2.0 / 3.0), 1)
+    C, k = slope ** 1.5, -intercept / slope
+    for _ in range(100):
+        base = np.maximum(L - k, 1e-12)
+        model = C * base ** 1.5
+        J = np.column_stack([base ** 1.5, -1.5 * C * base ** 0.5])
+        step, *_ = np.linalg.lstsq(J, Q - model, rcond=None)
+        C, k = C + step[0], k + step[1]
+        if abs(step[0]) <= 1e-13 * abs(C) and abs(step[1]) <= 1e-13 * (1 + abs(k)):
+            break
+    base = L - k
+    residual = Q - C * base ** 1.5
+    J = np.column_stack([base ** 1.5, -1.5 * C * base ** 0.5])
+    errors = [None, None]
+    if len(L) > 2:
+        s2 = float(residual @ residual) / (len(L) - 2)
+        cov = s2 * np.linalg.inv(J.T @ J)
+        errors = [math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1])]
+    return float(C), float(k), errors[0], errors[1], float(np.sqrt(np.mean(residual ** 2)))
+
+
+def plot(a, runs, result):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for r in runs:
+        if r.get("qbar") is None:
+            continue
+        ax.plot(r["L"], r["qbar"], "ko" if r["steady"] else "rx",
+                label=None if r["steady"] else "not steady (left out)")
+    if result["C"] is not None:
+        L = np.linspace(max(result["k"], 0.0) + 1e-9, max(r["L"] for r in runs) * 1.05, 200)
+        ax.plot(L, result["C"] * (L - result["k"]) ** 1.5, "b-",
+                label="Qbar = %.3f (L/d - %.2f)^(3/2)" % (result["C"], result["k"]))
+    ax.set_xlabel("L / d")
+    ax.set_ylabel("Qbar = Q / (sqrt(g) d^(3/2))")
+    ax.set_title("Beverloo, W = %g d, mu_s %g, dmu %g, %s, %s walls, maxlevel %d"
+                 % (a.W, a.mu_s, a.dmu, a.mix, a.walls, a.maxlevel), fontsize=8)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    ax.legend(unique.values(), unique.keys(), fontsize=8)
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.out, "beverloo.png"), dpi=120)
+
+
+def main():
+    a = options()
+    os.makedirs(a.out, exist_ok=True)
+    check_all(a)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        futures = {pool.submit(run_one, a, L): L for L in a.outlets}
+        runs = []
+        for f in concurrent.futures.as_completed(futures):
+            r = f.result()
+            runs.append(r)
+            if r["failed"]:
+                print("beverloo: L = %g failed: %s" % (r["L"], r["message"]), file=sys.stderr)
+            else:
+                print("beverloo: L = %6.3f  Qbar %8.3f (halves %.3f, %.3f)%s  evacuated %.3f  %.0f s"
+                      % (r["L"], r["qbar"] or float("nan"), r["qbar_first_half"] or float("nan"),
+                         r["qbar_second_half"] or float("nan"), "" if r["steady"] else "  NOT STEADY",
+                         r["evacuated_fraction"] or float("nan"), r["seconds"]), flush=True)
+    runs.sort(key=lambda r: r["L"])
+    steady = [r for r in runs if not r["failed"] and r["steady"]]
+    result = {"C": None, "k": None, "C_error": None, "k_error": None, "rms_residual": None}
+    if len(steady) >= 2:
+        C, k, Ce, ke, rms = fit([r["L"] for r in steady], [r["qbar"] for r in steady])
+        result = {"C": C, "k": k, "C_error": Ce, "k_error": ke, "rms_residual": rms}
+    result.update({"fitted_runs": len(steady), "W": a.W, "mu_s": a.mu_s, "dmu": a.dmu, "mix": a.mix,
+                   "walls": a.walls, "maxlevel": a.maxlevel, "finest_cell": a.W / 2 ** a.maxlevel,
+                   "runs": runs})
+    with open(os.path.join(a.out, "beverloo.json"), "w") as f:
+        json.dump(result, f, indent=2)
+    plot(a, runs, result)
+    if result["C"] is not None:
+        print("beverloo: C = %.4f +- %s, k = %.3f +- %s over %d steady runs; %s/beverloo.json, beverloo.png"
+              % (result["C"], "%.4f" % result["C_error"] if result["C_error"] is not None else "?",
+                 result["k"], "%.3f" % result["k_error"] if result["k_error"] is not None else "?",
+                 len(steady), a.out))
+    failed = any(r["failed"] for r in runs)
+    if failed or len(steady) < 2:
+        print("beverloo: %s" % ("a run failed" if failed else "fewer than two steady runs: no fit"),
+              file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()
