@@ -6,6 +6,7 @@
 #include <quadflow/ns/navier_stokes.hpp>
 
 #include <cstdint>
+#include <exception>
 #include <string>
 
 namespace step_record {
@@ -21,13 +22,19 @@ struct StepRecord {
 };
 
 /// One step of ns, recorded into `row`; false, with the failure's message, when the run
-/// cannot go on (qf::SolveFailure: non-finite velocities, solves that kept failing).
+/// cannot go on: qf::SolveFailure (non-finite velocities, solves that kept failing), or any
+/// other error a solver threw on the way (a coarsest level that a NaN made singular, say),
+/// so that the case stops with what it measured so far instead of losing it.
 inline bool step(qf::NavierStokes& ns, StepRecord& row, std::string& failure) {
   qf::StepStats st;
   try {
     st = ns.step();
   } catch (const qf::SolveFailure& e) {
     failure = e.what();
+    return false;
+  } catch (const std::exception& e) {
+    failure = "step " + std::to_string(ns.steps() + 1) + " (from t = " + std::to_string(ns.time()) +
+              "): " + e.what();
     return false;
   }
   row.step = ns.steps();

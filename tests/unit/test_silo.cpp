@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 TEST(Silo, SmallSiloBudgetRateAndDuration) {
   silo::Settings s;
@@ -59,4 +60,58 @@ TEST(Silo, OutletWidthsSnapToTheFinestFaces) {
   s.L = 14.0625;
   s.maxlevel = 5; // 14.0625 = 5 cells of 2.8125 d: its edges fall mid-cell
   EXPECT_FALSE(silo::check(s).empty());
+}
+
+// A run that goes wrong keeps its last good checkpoint: a NaN put into the velocity after
+// t = 3 stops the run at the next step, with a message (the NaN reaches the viscosity and
+// the viscous solver's coarsest level); the checkpoint of before stays, readable and
+// finite, and no final snapshot is written. Continued from that checkpoint (without the NaN), the run reaches
+// its end.
+TEST(Silo, AFailedRunKeepsItsLastCheckpoint) {
+  silo::Settings s;
+  s.maxlevel = 5;
+  s.L = 11.25;
+  s.end = 6.0;
+  const auto dir = std::filesystem::temp_directory_path() / "quadflow_test_silo_failure";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  silo::Continuation k;
+  k.checkpoint_every = 1.0;
+  k.checkpoint = (dir / "checkpoint.h5").string();
+  k.final_snapshot = (dir / "final.h5").string();
+  bool spoiled = false;
+  const auto r = silo::run(
+      s,
+      [&](const silo::Scene& scene) {
+        // not at a step that checkpoints (those are multiples of 8, after this call)
+        if (spoiled || scene.ns.time() < 3.0 || scene.ns.steps() % 8 == 0) return;
+        const auto b = scene.tree.leaves()[0];
+        scene.tree.at(scene.ns.u.x, b, 1, 1) = std::nan("");
+        spoiled = true;
+      },
+      k);
+  ASSERT_TRUE(spoiled);
+  EXPECT_TRUE(r.failed);
+  EXPECT_FALSE(r.failure.empty());
+  EXPECT_LT(r.time, 3.5); // at the next step
+  EXPECT_FALSE(std::filesystem::exists(k.final_snapshot));
+  ASSERT_TRUE(std::filesystem::exists(k.checkpoint));
+  const auto snap = qf::read_snapshot(k.checkpoint, qf::vof::intergrid_by_name);
+  const double saved = snap.state.get<double>("ns.t");
+  EXPECT_GE(saved, 1.0);
+  EXPECT_LE(saved, r.time);
+  const auto ux = snap.tree.find_scalar("u.x");
+  const int B = snap.tree.block_size();
+  for (const auto b : snap.tree.leaves())
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) ASSERT_TRUE(std::isfinite(snap.tree.at(ux, b, i, j)));
+
+  silo::Continuation again;
+  again.restart = k.checkpoint;
+  const auto continued = silo::run(s, {}, again);
+  EXPECT_FALSE(continued.failed) << continued.failure;
+  EXPECT_GE(continued.time, s.end - 1e-9);
+  std::printf("a NaN at t = %.3f: stopped at t = %.3f (%s); the checkpoint at t = %.3f continued to %.3f\n",
+              3.0, r.time, r.failure.c_str(), saved, continued.time);
+  std::filesystem::remove_all(dir);
 }
