@@ -16,8 +16,9 @@
 //   times   numbers >= 0 (a TOML array, or one number; on the command line `10,20.5`; an
 //           empty array or text: none)
 //   text    any text (TOML string), e.g. the output directory
-// Ranges and relations between parameters are the program's to check after parse(), with
-// origin(key) saying where the value came from, for the message.
+// A number's range, if the program gives one, is checked as the value is read (the message
+// then names the flag, the --set or the file); relations between parameters are the
+// program's to check after parse(), with origin(key) saying where a value came from.
 //
 // Errors, each one line on standard error naming the parameter, the value and what is
 // allowed, parse() then returns `error` and nothing has been written: an unknown key (in the
@@ -45,22 +46,38 @@ namespace case_file {
 
 enum class Kind { number, whole, word, toggle, times, text };
 
+/// The values a number may take: [lo, hi], either end open, and the words that say so
+/// ("a number in (0, 10]"); checked as the value is read, so the message names where it was.
+struct Range {
+  double lo = -1e300, hi = 1e300;
+  bool lo_open = false, hi_open = false;
+  std::string allowed; ///< empty: any number
+  bool holds(double v) const { return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); }
+};
+
 struct Parameter {
   std::string key, flag;
   Kind kind;
   void* target;
   std::vector<std::string> words; ///< the allowed words of a word parameter
   std::string origin = "default"; ///< "default", the case file's path, "--set" or the flag
+  Range range;                    ///< of a number or a whole number
 };
 
 class Parameters {
 public:
   enum class Status { ok, help, error };
 
-  explicit Parameters(std::string program) : program_(std::move(program)) {}
+  /// usage: what --help prints before the keys (the program's own lines)
+  explicit Parameters(std::string program, std::string usage = {})
+      : program_(std::move(program)), usage_(std::move(usage)) {}
 
-  void number(const std::string& key, double& target) { add(key, Kind::number, &target); }
-  void whole(const std::string& key, int& target) { add(key, Kind::whole, &target); }
+  void number(const std::string& key, double& target, Range range = {}) {
+    add(key, Kind::number, &target).range = std::move(range);
+  }
+  void whole(const std::string& key, int& target, Range range = {}) {
+    add(key, Kind::whole, &target).range = std::move(range);
+  }
   void word(const std::string& key, std::string& target, std::vector<std::string> words) {
     add(key, Kind::word, &target).words = std::move(words);
   }
@@ -74,8 +91,9 @@ public:
     for (int a = 1; a < argc; ++a) { // the case file first, whatever its place
       const std::string arg = argv[a];
       if (arg == "-h" || arg == "--help") {
-        std::printf("usage: %s [case.toml] [--set key=value ...] [flags]\nkeys (flags: --key, _ as -): %s\n",
-                    program_.c_str(), keys().c_str());
+        std::printf(
+            "%susage: %s [case.toml] [--set key=value ...] [flags]\nkeys (flags: --key, _ as -): %s\n",
+            usage_.c_str(), program_.c_str(), keys().c_str());
         return Status::help;
       }
       if (!arg.empty() && arg[0] == '-') {
@@ -186,7 +204,7 @@ private:
     std::string flag = "--" + key;
     for (auto& ch : flag)
       if (ch == '_') ch = '-';
-    parameters_.push_back({key, flag, kind, target, {}, "default"});
+    parameters_.push_back({key, flag, kind, target, {}, "default", {}});
     return parameters_.back();
   }
   Parameter* find_key(const std::string& key) {
@@ -217,6 +235,8 @@ private:
     return Status::error;
   }
   static std::string allowed(const Parameter& p) {
+    if ((p.kind == Kind::number || p.kind == Kind::whole) && !p.range.allowed.empty())
+      return "must be " + p.range.allowed;
     switch (p.kind) {
     case Kind::number:
       return "must be a number";
@@ -242,12 +262,15 @@ private:
   bool from_text(Parameter& p, const std::string& text, const std::string& what) {
     bool ok = true;
     switch (p.kind) {
-    case Kind::number:
-      ok = cli::number(text.c_str(), *static_cast<double*>(p.target));
+    case Kind::number: {
+      double v = 0.0;
+      ok = cli::number(text.c_str(), v) && p.range.holds(v);
+      if (ok) *static_cast<double*>(p.target) = v;
       break;
+    }
     case Kind::whole: {
       double v = 0.0;
-      ok = cli::number(text.c_str(), v) && v == std::floor(v) && std::abs(v) < 1e9;
+      ok = cli::number(text.c_str(), v) && v == std::floor(v) && std::abs(v) < 1e9 && p.range.holds(v);
       if (ok) *static_cast<int*>(p.target) = static_cast<int>(v);
       break;
     }
@@ -286,11 +309,11 @@ private:
     double v = 0.0;
     switch (p.kind) {
     case Kind::number:
-      ok = as_number(node, v);
+      ok = as_number(node, v) && p.range.holds(v);
       if (ok) *static_cast<double*>(p.target) = v;
       break;
     case Kind::whole:
-      ok = as_number(node, v) && v == std::floor(v) && std::abs(v) < 1e9;
+      ok = as_number(node, v) && v == std::floor(v) && std::abs(v) < 1e9 && p.range.holds(v);
       if (ok) *static_cast<int*>(p.target) = static_cast<int>(v);
       break;
     case Kind::word:
@@ -367,7 +390,7 @@ private:
     return true;
   }
 
-  std::string program_;
+  std::string program_, usage_;
   std::vector<Parameter> parameters_; // the table, in the order the program declared it
 };
 

@@ -48,7 +48,7 @@
 // against it). Bad input: one line naming the parameter, exit code 1, nothing written. A run
 // that fails (NaN, solves that keep failing) or does not become steady: a message and exit
 // code 2.
-#include "../cli.hpp"
+#include "../case_file.hpp"
 #include "bagnold_air.hpp"
 
 #include <nlohmann/json.hpp>
@@ -83,84 +83,45 @@ const char* const usage =
 
 int main(int argc, char** argv) {
   bagnold::Settings s;
-  std::string out;
-  double level = s.level;
-  double transient = static_cast<double>(s.transient_steps);
-  const cli::NumberOption options[] = {
-      {"--mu-s", &s.mu_s, 0.0, 10.0, false, false, false, "a number in [0, 10]"},
-      {"--dmu", &s.dmu, 0.0, 10.0, false, false, false, "a number in [0, 10]"},
-      {"--i0", &s.i0, 0.0, 10.0, true, false, false, "a number in (0, 10]"},
-      {"--d", &s.d, 0.0, 1.0, true, false, false,
-       "a grain diameter in (0, 1] (units of the layer thickness)"},
-      {"--theta", &s.theta, 0.0, 0.5 * M_PI, true, true, false, "an angle in (0, pi/2) radians"},
-      {"--level", &level, 3.0, 10.0, false, false, true, "a whole number from 3 to 10"},
-      {"--eta-min", &s.eta_min, 0.0, 1e30, true, false, false, "a number in (0, 1e30]"},
-      {"--eta-max", &s.eta_max, 0.0, 1e30, true, false, false, "a number in (0, 1e30]"},
-      {"--dt", &s.dt, 0.0, 1e6, true, false, false, "a number in (0, 1e6]"},
-      {"--rho-air", &s.rho_air, 0.0, 1.0, true, true, false, "a density in (0, 1) (units of the grains')"},
-      {"--eta-air", &s.eta_air, 0.0, 1e30, true, false, false, "a number in (0, 1e30]"},
-      {"--transient-steps", &transient, 0.0, 1e6, false, false, true, "a whole number from 0 to 1e6"},
-  };
+  std::string out, mixture = "arithmetic", at = "stresses";
   bool air = false;
-  const char* air_only = nullptr; // the first air option met, and its value
-  std::string air_only_value;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    const bool has_value = a + 1 < argc;
-    if (arg == "--help" || arg == "-h") {
-      std::printf("%s", usage);
-      return 0;
-    }
-    if (arg == "--out" && has_value) {
-      out = argv[++a];
-      continue;
-    }
-    if (arg == "--air") {
-      air = true;
-      continue;
-    }
-    if (arg == "--mixture" && has_value) {
-      const std::string m = argv[++a];
-      if (!cli::mixture("bagnold", "--mixture", m, s.mixture)) return 1;
-      if (!air_only) {
-        air_only = "--mixture";
-        air_only_value = m;
-      }
-      continue;
-    }
-    if (arg == "--at" && has_value) {
-      if (!cli::viscosity_at("bagnold", argv[++a], s.at)) return 1;
-      continue;
-    }
-    const cli::NumberOption* o = cli::find(options, arg);
-    if ((o || arg == "--out" || arg == "--mixture" || arg == "--at") && !has_value) {
-      std::fprintf(stderr, "bagnold: %s needs a value\n", arg.c_str());
-      return 1;
-    }
-    if (!o) {
-      std::fprintf(
-          stderr,
-          "bagnold: unknown argument '%s' (allowed: --mu-s MU_S, --dmu DMU, --i0 I0, --d D, --theta RAD, "
-          "--level N, --eta-min E, --eta-max E, --dt DT, --at WHERE, --air, --rho-air R, --eta-air E, "
-          "--mixture M, "
-          "--transient-steps K, --out DIR, --help)\n",
-          arg.c_str());
-      return 1;
-    }
-    const char* text = argv[++a];
-    if (!cli::read("bagnold", *o, text)) return 1;
-    const std::string name = o->name;
-    if (!air_only && (name == "--rho-air" || name == "--eta-air" || name == "--transient-steps")) {
-      air_only = o->name;
-      air_only_value = text;
-    }
-  }
-  if (air_only && !air) {
-    std::fprintf(stderr, "bagnold: %s %s: allowed only with --air\n", air_only, air_only_value.c_str());
+  int transient = static_cast<int>(s.transient_steps);
+  case_file::Parameters parameters("bagnold", usage);
+  parameters.number("mu_s", s.mu_s, {0.0, 10.0, false, false, "a number in [0, 10]"});
+  parameters.number("dmu", s.dmu, {0.0, 10.0, false, false, "a number in [0, 10]"});
+  parameters.number("i0", s.i0, {0.0, 10.0, true, false, "a number in (0, 10]"});
+  parameters.number("d", s.d,
+                    {0.0, 1.0, true, false, "a grain diameter in (0, 1] (units of the layer thickness)"});
+  parameters.number("theta", s.theta, {0.0, 0.5 * M_PI, true, true, "an angle in (0, pi/2) radians"});
+  parameters.whole("level", s.level, {3.0, 10.0, false, false, "a whole number from 3 to 10"});
+  parameters.number("eta_min", s.eta_min, {0.0, 1e30, true, false, "a number in (0, 1e30]"});
+  parameters.number("eta_max", s.eta_max, {0.0, 1e30, true, false, "a number in (0, 1e30]"});
+  parameters.number("dt", s.dt, {0.0, 1e6, true, false, "a number in (0, 1e6]"});
+  parameters.word("at", at, {"stresses", "cells"});
+  parameters.toggle("air", air);
+  parameters.number("rho_air", s.rho_air,
+                    {0.0, 1.0, true, true, "a density in (0, 1) (units of the grains')"});
+  parameters.number("eta_air", s.eta_air, {0.0, 1e30, true, false, "a number in (0, 1e30]"});
+  parameters.word("mixture", mixture, {"arithmetic", "harmonic"});
+  parameters.whole("transient_steps", transient, {0.0, 1e6, false, false, "a whole number from 0 to 1e6"});
+  parameters.text("out", out);
+  switch (parameters.parse(argc, argv)) {
+  case case_file::Parameters::Status::help:
+    return 0;
+  case case_file::Parameters::Status::error:
     return 1;
+  case case_file::Parameters::Status::ok:
+    break;
   }
-  s.level = static_cast<int>(level);
-  s.transient_steps = static_cast<long>(transient);
+  s.mixture = mixture == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;
+  s.at = at == "cells" ? qf::ViscosityAt::cells : qf::ViscosityAt::stresses;
+  for (const char* key : {"rho_air", "eta_air", "mixture", "transient_steps"})
+    if (!air && parameters.origin(key) != "default") {
+      std::fprintf(stderr, "bagnold: %s (%s): allowed only with air (--air)\n", key,
+                   parameters.origin(key).c_str());
+      return 1;
+    }
+  s.transient_steps = transient;
   const double eta_min = s.eta_min > 0.0 ? s.eta_min : bagnold::default_eta_min(s);
   const double eta_max = s.eta_max > 0.0 ? s.eta_max : 1e4 * eta_min;
   if (eta_max < eta_min) {

@@ -60,7 +60,8 @@
 // order for that reason (a Newtonian channel's error, the shift G dy^2 / (8 mu) that the
 // wall's mirror ghost makes, is second order).
 //
-//   build/examples/bingham --tau-y T --eta-max E --level N [--dt DT] [--steady S]
+//   build/examples/bingham [case.toml] [--set key=value] --tau-y T --eta-max E --level N [--dt DT] [--steady
+//   S]
 //                          [--at stresses|cells] --out DIR
 // Defaults: h = G = mu = 1, tau_y = 0.3, eta_max = 1e3 mu, N = 6 (64 cells across 2h), the
 // law at the stresses.
@@ -73,7 +74,7 @@
 // parameter, exit code 1, nothing written. A run that fails (NaN, solves that keep
 // failing) or does not become steady: a message and exit code 2 (a failed run writes
 // nothing).
-#include "../cli.hpp"
+#include "../case_file.hpp"
 #include "bingham_case.hpp"
 
 #include <nlohmann/json.hpp>
@@ -104,49 +105,28 @@ const char* usage =
 
 int main(int argc, char** argv) {
   bingham::Settings s;
-  std::string out;
-  double level = s.level;
+  std::string out, at = "stresses";
   s.eta_max = bingham::default_eta_max(s);
-  const cli::NumberOption options[] = {
-      {"--tau-y", &s.tau_y, 0.0, s.G * s.h, false, true, false,
-       "a number in [0, 1) (a yield stress of G h = 1 or more leaves no flow)"},
-      {"--eta-max", &s.eta_max, s.mu, 1e8, true, false, false,
-       "a number in (1, 1e8] (the plug's viscosity, above mu = 1)"},
-      {"--level", &level, 5.0, 10.0, false, false, true, "a whole number from 5 to 10"},
-      {"--dt", &s.dt, 0.0, 1e6, true, false, false, "a number in (0, 1e6]"},
-      {"--steady", &s.steady, 0.0, 1e-2, true, false, false, "a number in (0, 1e-2]"},
-  };
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(usage, stdout);
-      return 0;
-    }
-    const bool has_value = a + 1 < argc;
-    if (arg == "--out" && has_value) {
-      out = argv[++a];
-      continue;
-    }
-    if (arg == "--at" && has_value) {
-      if (!cli::viscosity_at("bingham", argv[++a], s.at)) return 1;
-      continue;
-    }
-    const cli::NumberOption* o = cli::find(options, arg);
-    if ((o || arg == "--out" || arg == "--at") && !has_value) {
-      std::fprintf(stderr, "bingham: %s needs a value\n", arg.c_str());
-      return 1;
-    }
-    if (!o) {
-      std::fprintf(stderr,
-                   "bingham: unknown argument '%s' (allowed: --tau-y T, --eta-max E, --level N, --dt DT, "
-                   "--steady S, --at WHERE, --out DIR, --help)\n",
-                   arg.c_str());
-      return 1;
-    }
-    const char* text = argv[++a];
-    if (!cli::read("bingham", *o, text)) return 1;
+  case_file::Parameters parameters("bingham", usage);
+  parameters.number(
+      "tau_y", s.tau_y,
+      {0.0, s.G * s.h, false, true, "a number in [0, 1) (a yield stress of G h = 1 or more leaves no flow)"});
+  parameters.number("eta_max", s.eta_max,
+                    {s.mu, 1e8, true, false, "a number in (1, 1e8] (the plug's viscosity, above mu = 1)"});
+  parameters.whole("level", s.level, {5.0, 10.0, false, false, "a whole number from 5 to 10"});
+  parameters.number("dt", s.dt, {0.0, 1e6, true, false, "a number in (0, 1e6]"});
+  parameters.number("steady", s.steady, {0.0, 1e-2, true, false, "a number in (0, 1e-2]"});
+  parameters.word("at", at, {"stresses", "cells"});
+  parameters.text("out", out);
+  switch (parameters.parse(argc, argv)) {
+  case case_file::Parameters::Status::help:
+    return 0;
+  case case_file::Parameters::Status::error:
+    return 1;
+  case case_file::Parameters::Status::ok:
+    break;
   }
-  s.level = static_cast<int>(level);
+  s.at = at == "cells" ? qf::ViscosityAt::cells : qf::ViscosityAt::stresses;
   if (!cli::make_directory("bingham", "--out", out)) return 1;
 
   const auto r = bingham::run(s);

@@ -6,6 +6,7 @@
 // psi_min = -0.1034 (Ghia, Ghia & Shin 1982); the centreline velocities are tabulated there
 // (tests/reference/ghia1982-*.csv).
 //
+//   build/examples/cavity [case.toml] [--set key=value] [flags]; the flags:
 //   build/examples/cavity --re RE --level N --out DIR                 uniform, 2^N across
 //   build/examples/cavity --re RE --maxlevel N --tolerance TOL [--minlevel M] --out DIR
 //                                                                      adaptive
@@ -16,7 +17,7 @@
 // DIR/summary.json (psi_min, psi_min_x, psi_min_y, steps, seconds, leaves (at the end),
 // mean_leaves (over the steps), re, level, tolerance, steady). Bad input: one line naming the parameter, exit
 // code 1, nothing written. A run that fails (NaN, solves that keep failing): a message and exit code 2.
-#include "../cli.hpp"
+#include "../case_file.hpp"
 #include "cavity_case.hpp"
 
 #include <nlohmann/json.hpp>
@@ -30,55 +31,37 @@
 int main(int argc, char** argv) {
   cavity::Settings s;
   std::string out;
-  bool uniform = false, maxlevel = false;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    const bool has_value = a + 1 < argc;
-    double v = 0.0;
-    if (arg == "--re" && has_value) {
-      if (!cli::number(argv[++a], v) || v <= 0.0 || v > 1e4) {
-        std::fprintf(stderr, "cavity: --re %s: must be a number in (0, 10000]\n", argv[a]);
-        return 1;
-      }
-      s.re = v;
-    } else if ((arg == "--level" || arg == "--maxlevel" || arg == "--minlevel") && has_value) {
-      if (!cli::number(argv[++a], v) || v != std::floor(v) || v < 3 || v > 11) {
-        std::fprintf(stderr, "cavity: %s %s: must be a whole number from 3 to 11\n", arg.c_str(), argv[a]);
-        return 1;
-      }
-      if (arg == "--minlevel")
-        s.min_level = static_cast<int>(v);
-      else
-        s.level = static_cast<int>(v);
-      (arg == "--level" ? uniform : maxlevel) = true;
-    } else if (arg == "--tolerance" && has_value) {
-      if (!cli::number(argv[++a], v) || v <= 0.0 || v >= 1.0) {
-        std::fprintf(stderr, "cavity: --tolerance %s: must be a number in (0, 1)\n", argv[a]);
-        return 1;
-      }
-      s.tolerance = v;
-    } else if (arg == "--out" && has_value) {
-      out = argv[++a];
-    } else {
-      std::fprintf(
-          stderr,
-          "cavity: unknown argument '%s' (allowed: --re RE, --level N | --maxlevel N --tolerance TOL "
-          "[--minlevel M], --out DIR)\n",
-          arg.c_str());
-      return 1;
-    }
+  int level = s.level, maxlevel = s.level;
+  const case_file::Range levels{3.0, 11.0, false, false, "a whole number from 3 to 11"};
+  case_file::Parameters parameters("cavity");
+  parameters.number("re", s.re, {0.0, 1e4, true, false, "a number in (0, 10000]"});
+  parameters.whole("level", level, levels);
+  parameters.whole("maxlevel", maxlevel, levels);
+  parameters.whole("minlevel", s.min_level, levels);
+  parameters.number("tolerance", s.tolerance, {0.0, 1.0, true, true, "a number in (0, 1)"});
+  parameters.text("out", out);
+  switch (parameters.parse(argc, argv)) {
+  case case_file::Parameters::Status::help:
+    return 0;
+  case case_file::Parameters::Status::error:
+    return 1;
+  case case_file::Parameters::Status::ok:
+    break;
   }
-  if (uniform && (maxlevel || s.tolerance > 0.0)) {
+  const bool uniform = parameters.origin("level") != "default";
+  const bool adaptive = parameters.origin("maxlevel") != "default";
+  s.level = adaptive ? maxlevel : level;
+  if (uniform && (adaptive || s.tolerance > 0.0)) {
     std::fprintf(
         stderr,
         "cavity: --level N is the uniform run; --maxlevel and --tolerance the adaptive one: not both\n");
     return 1;
   }
-  if (maxlevel != (s.tolerance > 0.0)) {
+  if (adaptive != (s.tolerance > 0.0)) {
     std::fprintf(stderr, "cavity: the adaptive run needs both --maxlevel N and --tolerance TOL\n");
     return 1;
   }
-  if (maxlevel && s.min_level > s.level) {
+  if (adaptive && s.min_level > s.level) {
     std::fprintf(stderr, "cavity: --minlevel %d: must not exceed --maxlevel %d\n", s.min_level, s.level);
     return 1;
   }

@@ -2,7 +2,7 @@
 // mu(I) rheology, against the 2D runout laws of Lube et al. (2005). The physics, the setup and
 // the measurements are in column_case.hpp.
 //
-//   build/examples/column --aspect A --height H0 [--level N | --cells-per-d R]
+//   build/examples/column [case.toml] [--set key=value] --aspect A --height H0 [--level N | --cells-per-d R]
 //                         [--eta-max-factor F] [--mixture arithmetic|harmonic] [--uniform]
 //                         [--t-end T] --out DIR
 //
@@ -17,7 +17,7 @@
 // the parameter, the value and what is allowed, exit code 1, nothing written. A failed run
 // (a NaN, solves that kept failing): what was measured up to the failure is written, exit
 // code 2.
-#include "../cli.hpp"
+#include "../case_file.hpp"
 #include "column_case.hpp"
 
 #include <nlohmann/json.hpp>
@@ -31,61 +31,37 @@
 
 int main(int argc, char** argv) {
   column::Settings s;
-  std::string out;
-  bool cells_given = false, level_given = false;
-  double level = 0.0;
-  const cli::NumberOption options[] = {
-      {"--aspect", &s.aspect, 0.0, 20.0, true, false, false, "a number in (0, 20]"},
-      {"--height", &s.height, 4.0, 1000.0, false, false, false, "a number of grain diameters in [4, 1000]"},
-      {"--level", &level, 3.0, 14.0, false, false, true, "a whole number from 3 to 14"},
-      {"--cells-per-d", &s.cells_per_d, 0.0, 64.0, true, false, false,
-       "a number in (0, 64] whose product with the root box is a power of two"},
-      {"--eta-max-factor", &s.eta_max_factor, 1.0, 1e8, false, false, false, "a number in [1, 1e8]"},
-      {"--t-end", &s.t_end_factor, 0.0, 100.0, true, false, false,
-       "a number in (0, 100] (units of sqrt(H0 / g))"},
-  };
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    const bool has_value = a + 1 < argc;
-    if (arg == "--uniform") {
-      s.adaptive = false;
-      continue;
-    }
-    if ((arg == "--out" || arg == "--mixture") && !has_value) {
-      std::fprintf(stderr, "column: %s needs a value\n", arg.c_str());
-      return 1;
-    }
-    if (arg == "--out") {
-      out = argv[++a];
-      continue;
-    }
-    if (arg == "--mixture") {
-      if (!cli::mixture("column", "--mixture", argv[++a], s.mixture)) return 1;
-      continue;
-    }
-    const cli::NumberOption* o = cli::find(options, arg);
-    if (!o) {
-      std::fprintf(
-          stderr,
-          "column: unknown argument '%s' (allowed: --aspect A, --height H0, --level N, --cells-per-d R, "
-          "--eta-max-factor F, --mixture arithmetic|harmonic, --uniform, --t-end T, --out DIR)\n",
-          arg.c_str());
-      return 1;
-    }
-    if (!has_value) {
-      std::fprintf(stderr, "column: %s needs a value\n", arg.c_str());
-      return 1;
-    }
-    if (!cli::read("column", *o, argv[++a])) return 1;
-    cells_given = cells_given || o->value == &s.cells_per_d;
-    level_given = level_given || o->value == &level;
+  std::string out, mixture = "arithmetic";
+  bool uniform = false;
+  case_file::Parameters parameters("column");
+  parameters.number("aspect", s.aspect, {0.0, 20.0, true, false, "a number in (0, 20]"});
+  parameters.number("height", s.height,
+                    {4.0, 1000.0, false, false, "a number of grain diameters in [4, 1000]"});
+  parameters.whole("level", s.level, {3.0, 14.0, false, false, "a whole number from 3 to 14"});
+  parameters.number(
+      "cells_per_d", s.cells_per_d,
+      {0.0, 64.0, true, false, "a number in (0, 64] whose product with the root box is a power of two"});
+  parameters.number("eta_max_factor", s.eta_max_factor, {1.0, 1e8, false, false, "a number in [1, 1e8]"});
+  parameters.word("mixture", mixture, {"arithmetic", "harmonic"});
+  parameters.toggle("uniform", uniform);
+  parameters.number("t_end", s.t_end_factor,
+                    {0.0, 100.0, true, false, "a number in (0, 100] (units of sqrt(H0 / g))"});
+  parameters.text("out", out);
+  switch (parameters.parse(argc, argv)) {
+  case case_file::Parameters::Status::help:
+    return 0;
+  case case_file::Parameters::Status::error:
+    return 1;
+  case case_file::Parameters::Status::ok:
+    break;
   }
-  if (cells_given && level_given) {
-    std::fprintf(stderr, "column: --level %g and --cells-per-d %g: give one of the two\n", level,
-                 s.cells_per_d);
+  s.mixture = mixture == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;
+  s.adaptive = !uniform;
+  if (parameters.origin("level") != "default" && parameters.origin("cells_per_d") != "default") {
+    std::fprintf(stderr, "column: level %d (%s) and cells_per_d %g (%s): give one of the two\n", s.level,
+                 parameters.origin("level").c_str(), s.cells_per_d, parameters.origin("cells_per_d").c_str());
     return 1;
   }
-  s.level = static_cast<int>(level);
   column::Geometry geo;
   try {
     geo = column::geometry(s);
