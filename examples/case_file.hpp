@@ -37,6 +37,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -137,6 +138,20 @@ public:
       p->origin = arg;
     }
     return Status::ok;
+  }
+
+  /// parse() as a main() wants it: empty to go on, else the code to exit with (0 after
+  /// --help, 1 after a message)
+  std::optional<int> exit_code(int argc, char** argv) {
+    switch (parse(argc, argv)) {
+    case Status::help:
+      return 0;
+    case Status::error:
+      return 1;
+    case Status::ok:
+      break;
+    }
+    return std::nullopt;
   }
 
   /// where key's value came from: "default", the case file's path, "--set" or its flag

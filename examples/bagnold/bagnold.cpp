@@ -105,14 +105,7 @@ int main(int argc, char** argv) {
   parameters.word("mixture", mixture, {"arithmetic", "harmonic"});
   parameters.whole("transient_steps", transient, {0.0, 1e6, false, false, "a whole number from 0 to 1e6"});
   parameters.text("out", out);
-  switch (parameters.parse(argc, argv)) {
-  case case_file::Parameters::Status::help:
-    return 0;
-  case case_file::Parameters::Status::error:
-    return 1;
-  case case_file::Parameters::Status::ok:
-    break;
-  }
+  if (const auto code = parameters.exit_code(argc, argv)) return *code;
   s.mixture = mixture == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;
   s.at = at == "cells" ? qf::ViscosityAt::cells : qf::ViscosityAt::stresses;
   for (const char* key : {"rho_air", "eta_air", "mixture", "transient_steps"})

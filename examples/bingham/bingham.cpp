@@ -118,14 +118,7 @@ int main(int argc, char** argv) {
   parameters.number("steady", s.steady, {0.0, 1e-2, true, false, "a number in (0, 1e-2]"});
   parameters.word("at", at, {"stresses", "cells"});
   parameters.text("out", out);
-  switch (parameters.parse(argc, argv)) {
-  case case_file::Parameters::Status::help:
-    return 0;
-  case case_file::Parameters::Status::error:
-    return 1;
-  case case_file::Parameters::Status::ok:
-    break;
-  }
+  if (const auto code = parameters.exit_code(argc, argv)) return *code;
   s.at = at == "cells" ? qf::ViscosityAt::cells : qf::ViscosityAt::stresses;
   if (!cli::make_directory("bingham", "--out", out)) return 1;
 

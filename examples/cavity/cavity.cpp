@@ -40,14 +40,7 @@ int main(int argc, char** argv) {
   parameters.whole("minlevel", s.min_level, levels);
   parameters.number("tolerance", s.tolerance, {0.0, 1.0, true, true, "a number in (0, 1)"});
   parameters.text("out", out);
-  switch (parameters.parse(argc, argv)) {
-  case case_file::Parameters::Status::help:
-    return 0;
-  case case_file::Parameters::Status::error:
-    return 1;
-  case case_file::Parameters::Status::ok:
-    break;
-  }
+  if (const auto code = parameters.exit_code(argc, argv)) return *code;
   const bool uniform = parameters.origin("level") != "default";
   const bool adaptive = parameters.origin("maxlevel") != "default";
   s.level = adaptive ? maxlevel : level;

@@ -47,14 +47,7 @@ int main(int argc, char** argv) {
   parameters.number("t_end", s.t_end_factor,
                     {0.0, 100.0, true, false, "a number in (0, 100] (units of sqrt(H0 / g))"});
   parameters.text("out", out);
-  switch (parameters.parse(argc, argv)) {
-  case case_file::Parameters::Status::help:
-    return 0;
-  case case_file::Parameters::Status::error:
-    return 1;
-  case case_file::Parameters::Status::ok:
-    break;
-  }
+  if (const auto code = parameters.exit_code(argc, argv)) return *code;
   s.mixture = mixture == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;
   s.adaptive = !uniform;
   if (parameters.origin("level") != "default" && parameters.origin("cells_per_d") != "default") {

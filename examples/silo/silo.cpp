@@ -274,14 +274,7 @@ int main(int argc, char** argv) {
     if (!parameters.read_text(restart_state.get<std::string>("parameters"), restart)) return 1;
     break;
   }
-  switch (parameters.parse(static_cast<int>(args.size()), args.data())) {
-  case case_file::Parameters::Status::help:
-    return 0;
-  case case_file::Parameters::Status::error:
-    return 1;
-  case case_file::Parameters::Status::ok:
-    break;
-  }
+  if (const auto code = parameters.exit_code(static_cast<int>(args.size()), args.data())) return *code;
   s.mixture = mix == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;
   s.law_at = at == "cells" ? qf::ViscosityAt::cells : qf::ViscosityAt::stresses;
   s.free_slip = walls != "no-slip";
