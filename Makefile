@@ -5,13 +5,14 @@
 #   make asan       the whole test suite under AddressSanitizer + UBSan, in build-asan/
 #   make silo       the default continuum silo, outputs and plots in out/silo/
 #   make beverloo   the silo's Beverloo series and fit, in out/beverloo/
+#   make resolution the silo's Qbar at four cell sizes, order and extrapolation, in out/resolution/
 #   make install    PREFIX=/usr/local
 
 JOBS   ?= $(shell nproc)
 PREFIX ?= /usr/local
 BUILD  ?= build
 
-.PHONY: all deps configure build test validate bench asan install clean silo beverloo
+.PHONY: all deps configure build test validate bench asan install clean silo beverloo resolution
 
 all: build
 
@@ -71,6 +72,13 @@ beverloo: build
 	@/usr/bin/python3 scripts/beverloo.py --jobs $(BEVERLOO_JOBS) --silo $(BUILD)/examples/silo --out out/beverloo \
 	  $(if $(W),--W $(W)) $(if $(MU_S),--mu-s $(MU_S)) $(if $(DMU),--dmu $(DMU)) $(if $(MIX),--mix $(MIX)) \
 	  $(if $(WALLS),--walls $(WALLS)) $(if $(MAXLEVEL),--maxlevel $(MAXLEVEL))
+
+# the resolution study (scripts/resolution.py): the default silo to T0 at maxlevel 6 to 9
+# (finest cells of 1.41 to 0.18 d), one after the other on one thread (about 1.5 hours,
+# most of it maxlevel 9); resolution.json and resolution.png in out/resolution/
+resolution: build
+	@scripts/install-deps.sh plots
+	@/usr/bin/python3 scripts/resolution.py --silo $(BUILD)/examples/silo --out out/resolution
 
 clean:
 	rm -rf $(BUILD) build-asan
