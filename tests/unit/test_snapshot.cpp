@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <random>
@@ -386,6 +387,40 @@ TEST(Snapshot, RoundTripIsBitwiseExact) {
   const std::string again = dir.file("again.h5");
   qf::write_snapshot(again, snap.tree, snap.state);
   expect_same_tree(tree, qf::read_snapshot(again).tree);
+}
+
+// The same tree and State make the same bytes (no HDF5 modification times), written
+// twice a second apart; with SnapshotFields::restart only the fields the State lists as a
+// restart's (NavierStokes::checkpoint's "restart.cells" and "restart.faces") are stored,
+// in their order, and a State without those lists is refused.
+TEST(Snapshot, SameDataSameBytesAndARestartsFieldsOnly) {
+  const TempDir dir;
+  qf::Tree tree = make_tree();
+  add_fields(tree);
+  qf::State state = make_state();
+  qf::write_snapshot(dir.file("a.h5"), tree, state);
+  ::sleep(1);
+  qf::write_snapshot(dir.file("b.h5"), tree, state);
+  const auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(bytes(dir.file("a.h5")), bytes(dir.file("b.h5")));
+
+  EXPECT_THROW(qf::write_snapshot(dir.file("c.h5"), tree, state, qf::SnapshotFields::restart),
+               std::runtime_error);
+  state.set("restart.cells", std::string("u.y phi"));
+  state.set("restart.faces", std::string(""));
+  qf::write_snapshot(dir.file("c.h5"), tree, state, qf::SnapshotFields::restart);
+  const qf::Snapshot snap = qf::read_snapshot(dir.file("c.h5"));
+  ASSERT_EQ(snap.tree.scalar_count(), 2);
+  EXPECT_EQ(snap.tree.face_count(), 0);
+  EXPECT_EQ(snap.tree.name(qf::Scalar{0}), "phi"); // the tree's order, not the list's
+  EXPECT_EQ(snap.tree.name(qf::Scalar{1}), "u.y");
+  const auto& a = tree.data(tree.find_scalar("u.y"));
+  const auto& b = snap.tree.data(snap.tree.find_scalar("u.y"));
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
 }
 
 TEST(Snapshot, ReadTreeBehavesLikeTheOriginal) {
