@@ -154,6 +154,10 @@ public:
     return std::nullopt;
   }
 
+  /// Parameters from TOML text (a checkpoint's resolved parameters, say), as from a case
+  /// file named `origin`; false after one line.
+  bool read_text(const std::string& text, const std::string& origin) { return read(text, origin, false); }
+
   /// where key's value came from: "default", the case file's path, "--set" or its flag
   const std::string& origin(const std::string& key) const {
     static const std::string none = "default";
@@ -371,12 +375,6 @@ private:
     return ok;
   }
 
-public:
-  /// Parameters from TOML text (a checkpoint's resolved parameters, say), as from a case
-  /// file named `origin`; false after one line.
-  bool read_text(const std::string& text, const std::string& origin) { return read(text, origin, false); }
-
-private:
   bool read_file(const std::string& path) { return read({}, path, true); }
   bool read(const std::string& text, const std::string& path, bool from_file) {
     toml::table table;
