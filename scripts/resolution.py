@@ -96,6 +96,9 @@ def plot(a, runs, result):
     if result["qbar_extrapolated"] is not None:
         ax.axhline(result["qbar_extrapolated"], color="b", ls="--",
                    label="Richardson, order %.2f: %.2f" % (result["order"], result["qbar_extrapolated"]))
+    values = [r["qbar"] for r in runs] + ([result["qbar_extrapolated"]] if result["qbar_extrapolated"] else [])
+    margin = 0.1 * (max(values) - min(values))
+    ax.set_ylim(min(values) - margin, max(values) + margin)
     ax.set_xscale("log", base=2)
     ax.set_xlabel("finest cell / d")
     ax.set_ylabel("Qbar")
