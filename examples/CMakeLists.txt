@@ -5,7 +5,7 @@ target_link_libraries(cavity PRIVATE quadflow::quadflow nlohmann_json::nlohmann_
 set_target_properties(cavity PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
 
 add_executable(silo_discrete silo_discrete/silo_discrete.cpp)
-target_link_libraries(silo_discrete PRIVATE quadflow::granular nlohmann_json::nlohmann_json
+target_link_libraries(silo_discrete PRIVATE quadflow::granular nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
                                             $<BUILD_INTERFACE:quadflow_build_options>)
 set_target_properties(silo_discrete PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
 

@@ -26,6 +26,13 @@ Writes OUT/beverloo.json: C, k, C_error, k_error, the settings, and per run L, q
 two halves, steady, evacuated_fraction (at T0), T0, seconds (wall), steps, mean_leaves;
 and OUT/beverloo.png: Qbar against L/d with the fit. Exit 1 on bad options (one line),
 2 if a run failed or fewer than two runs are steady.
+
+--discrete runs the same series with the Contact Dynamics silo (silo_discrete, beside
+--silo; --H sets the fill height of both), each run to its own end (1.5 T0, or clogged),
+the first alone so that the settled pile it deposits is cached (OUT/cache) for the others.
+A clogged run is marked and left out. Qbar is fitted twice: counted in bulk area (grain
+area over the packing fraction, the continuum's measure: C, k) and in grain area
+(C_grain_area, k_grain_area). The friction law and walls options do not apply to it.
 """
 import argparse
 import concurrent.futures
@@ -42,6 +49,8 @@ def options():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--jobs", type=int, default=int(os.environ.get("JOBS", "2")))
     p.add_argument("--W", type=float, default=90.0)
+    p.add_argument("--H", type=float, default=90.0)
+    p.add_argument("--discrete", action="store_true")
     p.add_argument("--mu-s", type=float, default=0.32)
     p.add_argument("--dmu", type=float, default=0.28)
     p.add_argument("--mix", default="arithmetic")
@@ -62,8 +71,8 @@ def options():
         bad = "--mix %s: must be arithmetic or harmonic" % a.mix
     elif a.walls not in ("no-slip", "free-slip", "free-slip-sides"):
         bad = "--walls %s: must be no-slip, free-slip or free-slip-sides" % a.walls
-    elif not os.access(a.silo, os.X_OK):
-        bad = "--silo %s: not an executable (build it: make build)" % a.silo
+    elif not os.access(program(a), os.X_OK):
+        bad = "%s: not an executable (build it: make build)" % program(a)
     if bad:
         print("beverloo: " + bad, file=sys.stderr)
         sys.exit(1)
@@ -72,9 +81,16 @@ def options():
     return a
 
 
+def program(a):
+    return os.path.join(os.path.dirname(a.silo), "silo_discrete") if a.discrete else a.silo
+
+
 def command(a, L):
-    return [a.silo, "--W", repr(a.W), "--L", repr(L), "--mu-s", repr(a.mu_s), "--dmu", repr(a.dmu),
-            "--mix", a.mix, "--walls", a.walls, "--maxlevel", str(a.maxlevel), "--end-T0", "1",
+    if a.discrete:
+        return [program(a), "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--fields", "",
+                "--cache", os.path.join(a.out, "cache"), "--out", run_dir(a, L)]
+    return [a.silo, "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--mu-s", repr(a.mu_s), "--dmu",
+            repr(a.dmu), "--mix", a.mix, "--walls", a.walls, "--maxlevel", str(a.maxlevel), "--end-T0", "1",
             "--fields", "", "--profiles", "10", "--quiet", "--out", run_dir(a, L)]
 
 
@@ -105,12 +121,18 @@ def run_one(a, L):
     with open(summary_path) as f:
         s = json.load(f)
     q, q1, q2 = s["qbar"], s["qbar_first_half"], s["qbar_second_half"]
+    clogged = bool(s.get("clogged", False))
     steady = (q is not None and q1 is not None and q2 is not None and not s["qbar_partial"]
-              and abs(q1 - q2) <= 0.10 * q)
-    return {"L": s["effective_L"], "qbar": q, "qbar_first_half": q1, "qbar_second_half": q2,
-            "steady": bool(steady), "evacuated_fraction": s["evacuated_fraction"], "T0": s["T0"],
-            "seconds": s["seconds"], "steps": s["steps"], "mean_leaves": s["mean_leaves"],
-            "failed": False}
+              and not clogged and abs(q1 - q2) <= 0.10 * q)
+    run = {"L": s.get("effective_L", L), "qbar": q, "qbar_first_half": q1, "qbar_second_half": q2,
+           "steady": bool(steady), "evacuated_fraction": s["evacuated_fraction"], "T0": s["T0"],
+           "seconds": s["seconds"], "steps": s["steps"], "failed": False}
+    if a.discrete:
+        run.update({"qbar_grain_area": s["qbar_grain_area"], "clogged": clogged,
+                    "packing_fraction": s["packing_fraction"]})
+    else:
+        run["mean_leaves"] = s["mean_leaves"]
+    return run
 
 
 def fit(Ls, Qs):
@@ -154,10 +176,20 @@ def plot(a, runs, result):
         L = np.linspace(max(result["k"], 0.0) + 1e-9, max(r["L"] for r in runs) * 1.05, 200)
         ax.plot(L, result["C"] * (L - result["k"]) ** 1.5, "b-",
                 label="Qbar = %.3f (L/d - %.2f)^(3/2)" % (result["C"], result["k"]))
+    if result.get("C_grain_area") is not None:
+        for r in runs:
+            if r.get("qbar_grain_area") is not None and r["steady"]:
+                ax.plot(r["L"], r["qbar_grain_area"], "gs", label="grain area")
+        L = np.linspace(max(result["k_grain_area"], 0.0) + 1e-9, max(r["L"] for r in runs) * 1.05, 200)
+        ax.plot(L, result["C_grain_area"] * (L - result["k_grain_area"]) ** 1.5, "g--",
+                label="grain area: %.3f (L/d - %.2f)^(3/2)" % (result["C_grain_area"], result["k_grain_area"]))
     ax.set_xlabel("L / d")
     ax.set_ylabel("Qbar = Q / (sqrt(g) d^(3/2))")
-    ax.set_title("Beverloo, W = %g d, mu_s %g, dmu %g, %s, %s walls, maxlevel %d"
-                 % (a.W, a.mu_s, a.dmu, a.mix, a.walls, a.maxlevel), fontsize=8)
+    if a.discrete:
+        ax.set_title("Beverloo, Contact Dynamics, W = %g d, H = %g d (bulk area: black)" % (a.W, a.H), fontsize=8)
+    else:
+        ax.set_title("Beverloo, W = %g d, H = %g d, mu_s %g, dmu %g, %s, %s walls, maxlevel %d"
+                     % (a.W, a.H, a.mu_s, a.dmu, a.mix, a.walls, a.maxlevel), fontsize=8)
     handles, labels = ax.get_legend_handles_labels()
     unique = dict(zip(labels, handles))
     ax.legend(unique.values(), unique.keys(), fontsize=8)
@@ -170,29 +202,43 @@ def plot(a, runs, result):
 def main():
     a = options()
     os.makedirs(a.out, exist_ok=True)
-    check_all(a)
+    outlets = list(a.outlets)
+    runs = []
+
+    def report(r):
+        runs.append(r)
+        if r["failed"]:
+            print("beverloo: L = %g failed: %s" % (r["L"], r["message"]), file=sys.stderr)
+            return
+        print("beverloo: L = %6.3f  Qbar %8.3f (halves %.3f, %.3f)%s  evacuated %.3f  %.0f s"
+              % (r["L"], r["qbar"] or float("nan"), r["qbar_first_half"] or float("nan"),
+                 r["qbar_second_half"] or float("nan"),
+                 "  CLOGGED" if r.get("clogged") else "" if r["steady"] else "  NOT STEADY",
+                 r["evacuated_fraction"] or float("nan"), r["seconds"]), flush=True)
+
+    if a.discrete:  # the first run alone: it deposits the pile the others start from
+        report(run_one(a, outlets.pop(0)))
+    else:
+        check_all(a)
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        futures = {pool.submit(run_one, a, L): L for L in a.outlets}
-        runs = []
-        for f in concurrent.futures.as_completed(futures):
-            r = f.result()
-            runs.append(r)
-            if r["failed"]:
-                print("beverloo: L = %g failed: %s" % (r["L"], r["message"]), file=sys.stderr)
-            else:
-                print("beverloo: L = %6.3f  Qbar %8.3f (halves %.3f, %.3f)%s  evacuated %.3f  %.0f s"
-                      % (r["L"], r["qbar"] or float("nan"), r["qbar_first_half"] or float("nan"),
-                         r["qbar_second_half"] or float("nan"), "" if r["steady"] else "  NOT STEADY",
-                         r["evacuated_fraction"] or float("nan"), r["seconds"]), flush=True)
+        for f in concurrent.futures.as_completed([pool.submit(run_one, a, L) for L in outlets]):
+            report(f.result())
     runs.sort(key=lambda r: r["L"])
     steady = [r for r in runs if not r["failed"] and r["steady"]]
     result = {"C": None, "k": None, "C_error": None, "k_error": None, "rms_residual": None}
     if len(steady) >= 2:
         C, k, Ce, ke, rms = fit([r["L"] for r in steady], [r["qbar"] for r in steady])
         result = {"C": C, "k": k, "C_error": Ce, "k_error": ke, "rms_residual": rms}
-    result.update({"fitted_runs": len(steady), "W": a.W, "mu_s": a.mu_s, "dmu": a.dmu, "mix": a.mix,
-                   "walls": a.walls, "maxlevel": a.maxlevel, "finest_cell": a.W / 2 ** a.maxlevel,
-                   "runs": runs})
+        if a.discrete:
+            C, k, Ce, ke, rms = fit([r["L"] for r in steady], [r["qbar_grain_area"] for r in steady])
+            result.update({"C_grain_area": C, "k_grain_area": k, "C_grain_area_error": Ce,
+                           "k_grain_area_error": ke, "rms_residual_grain_area": rms})
+    if a.discrete:
+        result.update({"discrete": True, "fitted_runs": len(steady), "W": a.W, "H": a.H, "runs": runs})
+    else:
+        result.update({"discrete": False, "fitted_runs": len(steady), "W": a.W, "H": a.H, "mu_s": a.mu_s,
+                       "dmu": a.dmu, "mix": a.mix, "walls": a.walls, "maxlevel": a.maxlevel,
+                       "finest_cell": a.W / 2 ** a.maxlevel, "runs": runs})
     with open(os.path.join(a.out, "beverloo.json"), "w") as f:
         json.dump(result, f, indent=2)
     plot(a, runs, result)

@@ -15,7 +15,8 @@
 // (a few d) clogs: an arch spans it, the program says so (summary "clogged": true) instead
 // of taking the stop for the end.
 //
-//   build/examples/silo_discrete --out DIR [--W 90] [--H 90] [--L 14.0625] [--end T]
+//   build/examples/silo_discrete [case.toml] [--set key=value] --out DIR [--W 90] [--H 90] [--L 14.0625]
+//   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
 //       [--fields 1,10] [--threads N]
 //
@@ -40,7 +41,7 @@
 // Bad input: one line naming the parameter, exit 1, nothing written. A failed deposition,
 // a pile out of balance or a broken run (overlaps above 1e-2 d, non-finite state): a
 // message and exit 2.
-#include "../cli.hpp"
+#include "../case_file.hpp"
 
 #include <granular/contact/coarse_grain.hpp>
 #include <granular/contact/silo.hpp>
@@ -136,72 +137,35 @@ int fail(const std::string& what) {
 
 int main(int argc, char** argv) {
   Settings s;
-  const char* allowed = "--W W, --H H, --L L, --out DIR, --end T, --seed N, --cache DIR, --mu-c MU, --e E, "
-                        "--dt DT, --clog-time T, --fields T1,T2,..., --threads N";
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    const bool has_value = a + 1 < argc;
-    double v = 0.0;
-    auto bad = [&](const char* range) {
-      std::fprintf(stderr, "silo_discrete: %s %s: must be %s\n", arg.c_str(), argv[a], range);
-      return 1;
-    };
-    if (!has_value) {
-      std::fprintf(stderr, "silo_discrete: '%s': unknown or without its value (allowed: %s)\n", arg.c_str(),
-                   allowed);
-      return 1;
-    }
-    if (arg == "--W" || arg == "--H") {
-      if (!cli::number(argv[++a], v) || v < 5.0 || v > 1000.0)
-        return bad("a number of grain diameters in [5, 1000]");
-      (arg == "--W" ? s.W : s.H) = v;
-    } else if (arg == "--L") {
-      if (!cli::number(argv[++a], v) || v <= 0.0 || v > 1000.0)
-        return bad("a number of grain diameters in (0, W)");
-      s.L = v;
-    } else if (arg == "--end") {
-      if (!cli::number(argv[++a], v) || v <= 0.0 || v > 1e4) return bad("a time in (0, 10000] sqrt(d/g)");
-      s.end = v;
-    } else if (arg == "--seed") {
-      if (!cli::number(argv[++a], v) || v < 0 || v != std::floor(v) || v > 4e9)
-        return bad("a whole number in [0, 4e9]");
-      s.seed = static_cast<std::uint64_t>(v);
-    } else if (arg == "--mu-c") {
-      if (!cli::number(argv[++a], v) || v < 0.0 || v > 10.0) return bad("a friction coefficient in [0, 10]");
-      s.mu = v;
-    } else if (arg == "--e") {
-      if (!cli::number(argv[++a], v) || v < 0.0 || v > 1.0) return bad("a restitution coefficient in [0, 1]");
-      s.e = v;
-    } else if (arg == "--dt") {
-      if (!cli::number(argv[++a], v) || v <= 0.0 || v > 1e-2)
-        return bad("a time step in (0, 0.01] sqrt(d/g)");
-      s.dt = v;
-    } else if (arg == "--clog-time") {
-      if (!cli::number(argv[++a], v) || v <= 0.0 || v > 1e4) return bad("a time in (0, 10000] sqrt(d/g)");
-      s.clog_time = v;
-    } else if (arg == "--threads") {
-      if (!cli::number(argv[++a], v) || v < 1 || v > 1024 || v != std::floor(v))
-        return bad("a whole number in [1, 1024]");
-      s.threads = static_cast<int>(v);
-    } else if (arg == "--fields") {
-      s.fields.clear();
-      std::stringstream list(argv[++a]);
-      std::string item;
-      while (std::getline(list, item, ','))
-        if (!cli::number(item.c_str(), v) || v < 0.0 || v > 1e4)
-          return bad("a comma-separated list of times in [0, 10000]");
-        else
-          s.fields.push_back(v);
-      if (s.fields.empty()) return bad("a comma-separated list of times in [0, 10000]");
-    } else if (arg == "--out") {
-      s.out = argv[++a];
-    } else if (arg == "--cache") {
-      s.cache = argv[++a];
-    } else {
-      std::fprintf(stderr, "silo_discrete: unknown argument '%s' (allowed: %s)\n", arg.c_str(), allowed);
-      return 1;
-    }
+  double seed = static_cast<double>(s.seed);
+  case_file::Parameters parameters("silo_discrete");
+  const case_file::Range size{5.0, 1000.0, false, false, "a number of grain diameters in [5, 1000]"};
+  const case_file::Range time{0.0, 1e4, true, false, "a time in (0, 10000] sqrt(d/g)"};
+  parameters.number("W", s.W, size);
+  parameters.number("H", s.H, size);
+  parameters.number("L", s.L, {0.0, 1000.0, true, false, "a number of grain diameters in (0, W)"});
+  parameters.number("end", s.end, time);
+  parameters.number("seed", seed, {0.0, 4e9, false, false, "a whole number in [0, 4e9]"});
+  parameters.number("mu_c", s.mu, {0.0, 10.0, false, false, "a friction coefficient in [0, 10]"});
+  parameters.number("e", s.e, {0.0, 1.0, false, false, "a restitution coefficient in [0, 1]"});
+  parameters.number("dt", s.dt, {0.0, 1e-2, true, false, "a time step in (0, 0.01] sqrt(d/g)"});
+  parameters.number("clog_time", s.clog_time, time);
+  parameters.whole("threads", s.threads, {1.0, 1024.0, false, false, "a whole number in [1, 1024]"});
+  parameters.times("fields", s.fields);
+  parameters.text("out", s.out);
+  parameters.text("cache", s.cache);
+  if (const auto code = parameters.exit_code(argc, argv)) return *code;
+  if (seed != std::floor(seed)) {
+    std::fprintf(stderr, "silo_discrete: seed = %g: must be a whole number in [0, 4e9] (set by %s)\n", seed,
+                 parameters.origin("seed").c_str());
+    return 1;
   }
+  s.seed = static_cast<std::uint64_t>(seed);
+  for (const double t : s.fields)
+    if (t > 1e4) {
+      std::fprintf(stderr, "silo_discrete: fields: %g: must be times in [0, 10000]\n", t);
+      return 1;
+    }
   if (s.out.empty()) {
     std::fprintf(stderr, "silo_discrete: --out DIR is required\n");
     return 1;
