@@ -14,7 +14,7 @@ namespace step_record {
 struct StepRecord {
   long step = 0;
   double t = 0.0, dt = 0.0; ///< the time at the step's end, the step's length
-  const char* limit = "";   ///< which limit set dt (StepStats::dt_limit)
+  std::string limit;        ///< which limit set dt (StepStats::dt_limit: a few letters)
   std::int64_t leaves = 0;
   qf::MGStats viscous, pressure;
   bool viscous_retried = false, pressure_retried = false;

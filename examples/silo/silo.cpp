@@ -51,6 +51,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -246,8 +247,7 @@ int main(int argc, char** argv) {
   parameters.text("out", out);
   // --restart FILE: the checkpoint's parameters first, then the case file, --set and flags
   std::string restart;
-  qf::State restart_state;
-  std::unique_ptr<qf::Tree> restart_tree;
+  std::optional<qf::Snapshot> checkpoint; // read once: its parameters here, its tree and State in run()
   std::vector<char*> args(argv, argv + argc);
   for (std::size_t a = 1; a < args.size(); ++a) {
     if (std::string(args[a]) != "--restart") continue;
@@ -259,19 +259,17 @@ int main(int argc, char** argv) {
     args.erase(args.begin() + static_cast<std::ptrdiff_t>(a),
                args.begin() + static_cast<std::ptrdiff_t>(a) + 2);
     try {
-      auto snap = qf::read_snapshot(restart, qf::vof::intergrid_by_name);
-      restart_state = std::move(snap.state);
-      restart_tree = std::make_unique<qf::Tree>(std::move(snap.tree));
+      checkpoint = qf::read_snapshot(restart, qf::vof::intergrid_by_name);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "silo: --restart %s: cannot read the checkpoint (%s)\n", restart.c_str(),
                    e.what());
       return 1;
     }
-    if (!restart_state.has("parameters") || !restart_state.has("silo.next_field")) {
+    if (!checkpoint->state.has("parameters") || !checkpoint->state.has("silo.next_field")) {
       std::fprintf(stderr, "silo: --restart %s: not a checkpoint of the silo program\n", restart.c_str());
       return 1;
     }
-    if (!parameters.read_text(restart_state.get<std::string>("parameters"), restart)) return 1;
+    if (!parameters.read_text(checkpoint->state.get<std::string>("parameters"), restart)) return 1;
     break;
   }
   if (const auto code = parameters.exit_code(static_cast<int>(args.size()), args.data())) return *code;
@@ -288,12 +286,11 @@ int main(int argc, char** argv) {
     return 1;
   };
   if (const auto e = silo::check(s); !e.empty()) return refuse(e);
-  if (restart_tree && !silo::same_layout(*restart_tree, s)) {
+  if (checkpoint && !silo::same_layout(checkpoint->tree, s)) {
     std::fprintf(stderr, "silo: --restart %s: the checkpoint is of another silo (W, H or maxlevel differ)\n",
                  restart.c_str());
     return 1;
   }
-  restart_tree.reset();
   for (const auto& [key, value] :
        {std::pair{"snapshots", snapshots}, std::pair{"checkpoint_every", checkpoint_every}})
     if (!(value >= 0.0 && std::isfinite(value))) {
@@ -314,10 +311,10 @@ int main(int argc, char** argv) {
 
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start;
-  double next_snapshot = restart.empty() ? 0.0 : restart_state.get<double>("silo.next_snapshot");
+  double next_snapshot = checkpoint ? checkpoint->state.get<double>("silo.next_snapshot") : 0.0;
   std::sort(field_times.begin(), field_times.end());
   std::size_t next_field =
-      restart.empty() ? 0 : static_cast<std::size_t>(restart_state.get<std::int64_t>("silo.next_field"));
+      checkpoint ? static_cast<std::size_t>(checkpoint->state.get<std::int64_t>("silo.next_field")) : 0;
   const auto each_step = [&](const silo::Scene& scene) {
     const double t = scene.ns.time();
     for (; next_field < field_times.size() && t >= field_times[next_field]; ++next_field) {
@@ -351,6 +348,7 @@ int main(int argc, char** argv) {
     continuation.checkpoint_every = checkpoint_every;
     continuation.checkpoint = out + "/checkpoint.h5";
     continuation.restart = restart;
+    continuation.restart_snapshot = checkpoint ? &*checkpoint : nullptr;
     continuation.final_snapshot = out + "/final.h5";
     continuation.save = [&](qf::State& st) {
       st.set("parameters", resolved);

@@ -52,6 +52,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -255,9 +256,12 @@ inline std::vector<ProfilePoint> profile(const qf::Tree& t, const qf::NavierStok
 /// so the continuation makes them at the same steps: the same bits). Each replaces the one
 /// before; a run that fails keeps the last.
 struct Continuation {
-  double checkpoint_every = 0.0;        ///< simulated time between checkpoints (0: none)
-  std::string checkpoint;               ///< the checkpoint's path
-  std::string restart;                  ///< continue the run of this checkpoint (empty: start at rest)
+  double checkpoint_every = 0.0; ///< simulated time between checkpoints (0: none)
+  std::string checkpoint;        ///< the checkpoint's path
+  std::string restart;           ///< continue the run of this checkpoint (empty: start at rest)
+  /// the restart's checkpoint if the caller has read it already (run() takes its tree and
+  /// State); null: run() reads `restart`
+  qf::Snapshot* restart_snapshot = nullptr;
   std::string final_snapshot;           ///< the last state, written here at the end (empty: not written)
   std::function<void(qf::State&)> save; ///< the caller's own entries, into every file written
 };
@@ -321,7 +325,7 @@ inline void save_measures(const Result& r, double leaf_sum, double end, std::siz
   }
   for (int k = 0; k < 15; ++k) st.set("silo.table." + std::to_string(k), col[k]);
   std::string joined;
-  for (const auto& row : r.table) joined += std::string(row.limit) + "\n";
+  for (const auto& row : r.table) joined += row.limit + "\n";
   st.set("silo.table.limit", joined);
 }
 
@@ -368,8 +372,6 @@ inline void load_measures(const qf::State& st, Result& r, double& leaf_sum, doub
   }
   std::vector<std::vector<double>> col(15);
   for (int k = 0; k < 15; ++k) col[k] = st.get<std::vector<double>>("silo.table." + std::to_string(k));
-  // the limits' words, interned: StepRecord::limit points at a string that lives on
-  static std::vector<std::unique_ptr<std::string>> words;
   std::istringstream limits(st.get<std::string>("silo.table.limit"));
   r.table.clear();
   for (std::size_t n = 0; n < col[0].size(); ++n) {
@@ -392,10 +394,7 @@ inline void load_measures(const qf::State& st, Result& r, double& leaf_sum, doub
     row.viscous.converged = converged & 1;
     row.pressure.converged = (converged & 2) != 0;
     row.failed = col[14][n] != 0.0;
-    std::string word;
-    std::getline(limits, word);
-    const auto it = std::find_if(words.begin(), words.end(), [&](const auto& w) { return *w == word; });
-    row.limit = (it != words.end() ? *it : words.emplace_back(std::make_unique<std::string>(word)))->c_str();
+    std::getline(limits, row.limit);
     r.table.push_back(row);
   }
 }
@@ -421,7 +420,10 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   std::unique_ptr<qf::Tree> tree;
   qf::State restart_state;
   if (restart) {
-    auto snap = qf::read_snapshot(continuation.restart, qf::vof::intergrid_by_name);
+    std::optional<qf::Snapshot> read;
+    if (!continuation.restart_snapshot)
+      read = qf::read_snapshot(continuation.restart, qf::vof::intergrid_by_name);
+    qf::Snapshot& snap = continuation.restart_snapshot ? *continuation.restart_snapshot : *read;
     if (!same_layout(snap.tree, s))
       throw std::runtime_error("silo restart: " + continuation.restart +
                                " holds another silo's tree (its W, H or maxlevel differ)");
@@ -434,12 +436,10 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   const int B = t.block_size();
   // the starting tree: uniform at the coarsest level (the root blocks' if minlevel is 4)
   const int start_level = s.uniform ? top_level : bottom_level;
-  for (; !restart;) {
-    const auto st = t.adapt_cells([&](std::int32_t b, int, int) {
-      return t.level(b) < start_level ? qf::Decision::refine : qf::Decision::keep;
-    });
-    if (st.refined == 0) break;
-  }
+  for (bool refined = !restart; refined;)
+    refined = t.adapt_cells([&](std::int32_t b, int, int) {
+                 return t.level(b) < start_level ? qf::Decision::refine : qf::Decision::keep;
+               }).refined > 0;
 
   qf::NSParams params;
   params.ay = -1.0;
@@ -500,28 +500,32 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   wp.max_level = top_level;
   wp.forced.push_back(
       {x0 - 0.5 * r.effective_L, -1.0, x1 + 0.5 * r.effective_L, 0.5 * r.effective_L, top_level});
+  auto stripes = qf::Scalar{};
   if (restart) {
-  } else if (!s.uniform) {
-    const std::vector<qf::WaveletField> initial{{c, s.tolerance}};
-    qf::adapt_wavelet_to(t, initial, wp, set_initial);
+    stripes = field("stripes", qf::InterGrid{}); // the fields as the checkpoint holds them
   } else {
-    set_initial(t);
+    if (!s.uniform) {
+      const std::vector<qf::WaveletField> initial{{c, s.tolerance}};
+      qf::adapt_wavelet_to(t, initial, wp, set_initial);
+    } else {
+      set_initial(t);
+    }
+    // the hydrostatic start of the two layers
+    for (std::int32_t b = 0; b < t.blocks(); ++b)
+      for (int j = -qf::Tree::G; j < B + qf::Tree::G; ++j)
+        for (int i = -qf::Tree::G; i < B + qf::Tree::G; ++i) {
+          const double y = t.y(b, j);
+          t.at(ns.p, b, i, j) = y > s.H ? p_air(y) : p_air(s.H) + (s.H - y);
+        }
+    // stripes: bands of H / 10, alternately marked
+    stripes = field("stripes", qf::InterGrid{});
+    for (const auto b : t.leaves())
+      for (int j = 0; j < B; ++j)
+        for (int i = 0; i < B; ++i) {
+          const int band = static_cast<int>(std::floor(t.y(b, j) / (0.1 * s.H)));
+          t.at(stripes, b, i, j) = (band % 2 == 0 ? 1.0 : 0.0) * t.at(c, b, i, j);
+        }
   }
-  // the hydrostatic start of the two layers
-  for (std::int32_t b = 0; !restart && b < t.blocks(); ++b)
-    for (int j = -qf::Tree::G; j < B + qf::Tree::G; ++j)
-      for (int i = -qf::Tree::G; i < B + qf::Tree::G; ++i) {
-        const double y = t.y(b, j);
-        t.at(ns.p, b, i, j) = y > s.H ? p_air(y) : p_air(s.H) + (s.H - y);
-      }
-  // stripes: bands of H / 10, alternately marked
-  auto stripes = field("stripes", qf::InterGrid{});
-  for (const auto b : t.leaves())
-    for (int j = 0; j < B && !restart; ++j)
-      for (int i = 0; i < B; ++i) {
-        const int band = static_cast<int>(std::floor(t.y(b, j) / (0.1 * s.H)));
-        t.at(stripes, b, i, j) = (band % 2 == 0 ? 1.0 : 0.0) * t.at(c, b, i, j);
-      }
 
   granular::MuIParams law;
   law.mu_s = s.mu_s;
