@@ -18,14 +18,15 @@
 //   build/examples/silo_discrete [case.toml] [--set key=value] --out DIR [--W 90] [--H 90] [--L 14.0625]
 //   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
-//       [--fields 1,10] [--threads N] [--coloured] [--relax 1] [--cap 1000]
+//       [--fields 1,10] [--threads N] [--coloured] [--relax 1] [--cap 1000] [--no-latch]
 //
 // --coloured: coloured Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over
 // each colour's contacts on --threads threads once there are Params::parallel_min of them;
 // the same bits for any thread count, other bits than the sequential sweep. --relax: the
 // Gauss-Seidel update over-relaxed (> 1) or damped (< 1), in (0, 2); the deposition keeps 1.
 // --cap: the sweeps per step at most (the tolerance stays 1e-4): a converged discharge of a
-// deep pile needs more than the default (docs/contact.md).
+// deep pile needs more than the default (docs/contact.md). --no-latch: a solve whose sweeps
+// cycle goes on to the cap instead of latching its active contacts (solver.hpp, "Cycles").
 // Before the outlet opens the settled pile is checked: the forces of the grains on the
 // bottom and the walls, averaged over windows of 100 steps, must balance its weight to
 // 1e-3 (exit 2 otherwise, as for a deposition that does not come to rest). With --cache
@@ -44,7 +45,7 @@
 // centred on the outlet axis: x, y, p, p_over_rho_g_H) and profiles_tT.csv (along S1:
 // y = 10, S2: y = 40, H1: x = W/2; u, v normalised by their maxima, p by phi g H), all
 // averaged over t +- 1 for each T of --fields, and perfs.tsv (a line per step of the
-// discharge: its sweeps, residual, cap hit, contacts, overlap). Pressures in rho_grain g d.
+// discharge: its sweeps, residual, cap hit, latch, contacts, overlap). Pressures in rho_grain g d.
 // Bad input: one line naming the parameter, exit 1, nothing written. A failed deposition,
 // a pile out of balance or a broken run (overlaps above 1e-2 d, non-finite state, grains
 // through the bottom beside the outlet): a message and exit 2.
@@ -82,6 +83,7 @@ struct Settings {
   double mu = 0.5, e = 0.5, dt = 1e-3, clog_time = 20.0;
   int threads = 1;
   bool coloured = false; ///< coloured Gauss-Seidel sweeps, parallel over each colour
+  bool no_latch = false; ///< let cycling solves run to the cap (SolverParams::latch_cycles off)
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
   std::vector<double> fields = {1.0, 10.0};
@@ -162,6 +164,7 @@ int main(int argc, char** argv) {
   parameters.number("clog_time", s.clog_time, time);
   parameters.whole("threads", s.threads, {1.0, 1024.0, false, false, "a whole number in [1, 1024]"});
   parameters.toggle("coloured", s.coloured);
+  parameters.toggle("no_latch", s.no_latch);
   parameters.number("relax", s.relax, {0.0, 2.0, true, true, "a relaxation factor in (0, 2)"});
   parameters.whole("cap", s.cap, {1.0, 1e7, false, false, "a whole number of sweeps in [1, 1e7]"});
   parameters.times("fields", s.fields);
@@ -217,6 +220,7 @@ int main(int argc, char** argv) {
 
   Params p = silo_params(spec, s.e);
   p.solver.coloured = s.coloured;
+  p.solver.latch_cycles = !s.no_latch;
   p.solver.relax = s.relax;
   p.solver.max_sweeps = s.cap;
   System sys = load_pile(*pile, p);
@@ -324,12 +328,12 @@ int main(int argc, char** argv) {
   // perfs.tsv: which steps cost what (the steps that reach the cap among them)
   {
     std::ofstream f(s.out + "/perfs.tsv");
-    f << "step\tt\tsweeps\tresidual\tcap_hit\tcontacts\tactive\tmax_overlap\trebuilt\tgrains\n";
+    f << "step\tt\tsweeps\tresidual\tcap_hit\tlatched\tcontacts\tactive\tmax_overlap\trebuilt\tgrains\n";
     for (std::size_t k = 0; k < perfs.size(); ++k) {
       const StepRow& r = perfs[k];
       f << k + 1 << "\t" << r.t << "\t" << r.stats.sweeps << "\t" << r.stats.residual << "\t"
-        << r.stats.cap_hit << "\t" << r.stats.contacts << "\t" << r.stats.active << "\t"
-        << r.stats.max_interpenetration << "\t" << r.stats.rebuilt << "\t" << r.grains << "\n";
+        << r.stats.cap_hit << "\t" << r.stats.latched << "\t" << r.stats.contacts << "\t" << r.stats.active
+        << "\t" << r.stats.max_interpenetration << "\t" << r.stats.rebuilt << "\t" << r.grains << "\n";
     }
     if (!f) return fail("cannot write into " + s.out);
   }
@@ -458,6 +462,7 @@ int main(int argc, char** argv) {
                             {"mean_sweeps", run.mean_sweeps},
                             {"max_sweeps", run.max_sweeps},
                             {"cap_hit_fraction", run.cap_hit_fraction},
+                            {"latched_fraction", run.latched_fraction},
                             {"max_interpenetration", run.max_interpenetration},
                             {"mean_contacts", run.mean_contacts},
                             {"grains", run.grains},
@@ -502,6 +507,7 @@ int main(int argc, char** argv) {
                               {"theta", p.theta},
                               {"threads", s.threads},
                               {"coloured", s.coloured},
+                              {"latch_cycles", !s.no_latch},
                               {"relax", s.relax},
                               {"fields", s.fields}}}};
   std::ofstream f(s.out + "/summary.json");
@@ -510,11 +516,11 @@ int main(int argc, char** argv) {
   std::printf(
       "W %g, H %g, L %g: %zu grains (phi %.4f), %s at t = %.1f; Qbar %.3f bulk (%.3f grain area)%s, "
       "halves %.3f / %.3f, T0 %.1f, evacuated %.3f (end %.3f); %llu steps in %.1f s (%.3g grain-steps/s), "
-      "%.1f sweeps per step, cap hit on %.2f %%\n",
+      "%.1f sweeps per step, cap hit on %.2f %%, latched on %.2f %%\n",
       s.W, s.H, s.L, run.grains, phi, run.end_reason.c_str(), run.t_end, m.qbar, m.qbar * phi,
       m.partial ? " (partial)" : "", m.qbar_first_half, m.qbar_second_half, T0,
       has_T0 ? m.evacuated_fraction : nan, m.evacuated_fraction_end,
       static_cast<unsigned long long>(run.steps), run.seconds, run.grain_steps / run.seconds, run.mean_sweeps,
-      100 * run.cap_hit_fraction);
+      100 * run.cap_hit_fraction, 100 * run.latched_fraction);
   return 0;
 }

@@ -286,14 +286,15 @@ DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
   std::vector<double> frac{1.0}; // V/V0 at the samples
   const auto every = std::max(1L, static_cast<long>(std::lround(spec.sample_every / h)));
   const std::uint64_t rebuilds0 = s.rebuilds();
-  long sweeps = 0, caps = 0, contacts = 0;
+  long sweeps = 0, caps = 0, latches = 0, contacts = 0;
   double observer_seconds = 0.0, T0 = -1.0;
   bool crossed = false; // V/V0 < 0.4 reached
   const auto start = clock::now();
   for (long step = 1;; ++step) {
     const ContactStats cs = s.step();
     run.grain_steps += static_cast<double>(d.size());
-    sweeps += cs.sweeps, caps += cs.cap_hit ? 1 : 0, contacts += static_cast<long>(cs.contacts);
+    sweeps += cs.sweeps, caps += cs.cap_hit ? 1 : 0, latches += cs.latched ? 1 : 0;
+    contacts += static_cast<long>(cs.contacts);
     run.max_sweeps = std::max(run.max_sweeps, cs.sweeps);
     run.max_interpenetration = std::max(run.max_interpenetration, cs.max_interpenetration);
     // a grain below the bottom that did not fall through the outlet went through a wall:
@@ -361,6 +362,7 @@ DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
   const auto steps = static_cast<double>(std::max<std::uint64_t>(run.steps, 1));
   run.mean_sweeps = static_cast<double>(sweeps) / steps;
   run.cap_hit_fraction = static_cast<double>(caps) / steps;
+  run.latched_fraction = static_cast<double>(latches) / steps;
   run.mean_contacts = static_cast<double>(contacts) / steps;
   return run;
 }

@@ -1,6 +1,8 @@
 // NLGS for the Moreau-Jean one-step problem: see contact/solver.hpp for the law.
 #include "granular/contact/solver.hpp"
 
+#include "granular/contact/cycles.hpp"
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -33,9 +35,10 @@ inline std::uint64_t splitmix(std::uint64_t& s) {
   return z ^ (z >> 31);
 }
 
-/// One local update of contact c; returns |dP_n| + |dP_t| and adds |P| to `sum_p`.
+/// One local update of contact c; returns |dP_n| + |dP_t| and adds |P| to `sum_p`. With
+/// `latched`, a contact that carries an impulse stays active whatever its predicted gap.
 inline double relax_contact(std::vector<SolverBody>& bodies, Contact& c, const StepLaw& law, double relax,
-                            double& sum_p) {
+                            bool latched, double& sum_p) {
   SolverBody& bi = bodies[c.i];
   SolverBody& bj = bodies[c.j];
   const double tx = -c.ny, ty = c.nx;
@@ -48,7 +51,7 @@ inline double relax_contact(std::vector<SolverBody>& bodies, Contact& c, const S
   const double e_now = c.en;
   const double g_hat = c.gap + law.h * (1.0 - law.theta) * c.un0 + law.h * (1.0 - law.theta * e_now) * bn;
   double pn = 0.0, pt = 0.0;
-  if (g_hat <= 0.0) {
+  if (g_hat <= 0.0 || (latched && c.pn > 0.0)) {
     pn = std::max(0.0, (c.target - bn) * c.wn_inv);
     const double bound = law.mu * pn;
     pt = std::clamp(-bt * c.wt_inv, -bound, bound); // stick trial projected on Coulomb's segment
@@ -132,18 +135,20 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
   const int check = std::max(1, params.check_every);
   const int cap = std::max(1, params.max_sweeps);
   st.residual = std::numeric_limits<double>::infinity();
+  CycleDetector detector;
   for (int sweep = 1;; ++sweep) {
     double sum_dp = 0.0, sum_p = 0.0;
     if (params.shuffle)
       for (std::size_t k = 0; k < nc; ++k)
-        sum_dp += relax_contact(bodies, contacts[order[k]], law, params.relax, sum_p);
+        sum_dp += relax_contact(bodies, contacts[order[k]], law, params.relax, st.latched, sum_p);
     else
       for (std::size_t k = 0; k < nc; ++k)
-        sum_dp += relax_contact(bodies, contacts[k], law, params.relax, sum_p);
+        sum_dp += relax_contact(bodies, contacts[k], law, params.relax, st.latched, sum_p);
     st.sweeps = sweep;
     if (sweep % check == 0 || sweep == cap) {
       st.residual = residual(sum_dp, sum_p);
       if (st.residual <= params.tol) break;
+      if (params.latch_cycles && !st.latched && detector.cycles(st.residual)) st.latched = true;
       if (sweep >= cap) {
         st.cap_hit = true;
         break;
@@ -179,11 +184,13 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   const int cap = std::max(1, params.max_sweeps);
   st.residual = std::numeric_limits<double>::infinity();
   bool done = false;
+  CycleDetector detector;
   const auto checks = [&](int sweep) { return sweep % check == 0 || sweep == cap; };
   // one colour's contacts: disjoint grains, so any split over threads gives the same bits
   const auto relax_one = [&](std::ptrdiff_t m, bool record) {
     double p = 0.0;
-    const double dp = relax_contact(bodies, contacts[static_cast<std::size_t>(m)], law, params.relax, p);
+    const double dp =
+        relax_contact(bodies, contacts[static_cast<std::size_t>(m)], law, params.relax, st.latched, p);
     if (record) change[2 * m] = dp, change[2 * m + 1] = p;
   };
   const auto range = [&](std::size_t q) {
@@ -197,6 +204,7 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
     for (std::size_t m = 0; m < nc; ++m) sum_dp += change[2 * m], sum_p += change[2 * m + 1];
     st.residual = residual(sum_dp, sum_p);
     if (st.residual <= params.tol) return true;
+    if (params.latch_cycles && !st.latched && detector.cycles(st.residual)) st.latched = true;
     if (sweep >= cap) return st.cap_hit = true;
     return false;
   };

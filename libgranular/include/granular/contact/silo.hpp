@@ -203,9 +203,10 @@ struct DischargeRun {
   double seconds = 0.0;     ///< stepping and removal (the observer's time excluded)
   double grain_steps = 0.0; ///< sum over the steps of the grains in the System
   double mean_sweeps = 0.0, cap_hit_fraction = 0.0, max_interpenetration = 0.0;
-  int max_sweeps = 0;         ///< the most sweeps of any step
-  double mean_contacts = 0.0; ///< candidates per step
-  std::uint64_t rebuilds = 0; ///< detection rebuilds during the discharge
+  double latched_fraction = 0.0; ///< steps whose solve found a cycle and latched (solver.hpp)
+  int max_sweeps = 0;            ///< the most sweeps of any step
+  double mean_contacts = 0.0;    ///< candidates per step
+  std::uint64_t rebuilds = 0;    ///< detection rebuilds during the discharge
 };
 
 /// Run the discharge of an opened silo of width W: step, remove the grains below the outlet,

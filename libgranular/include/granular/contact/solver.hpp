@@ -54,6 +54,17 @@
 // is checked every `check_every` sweeps against `tol`; `max_sweeps` caps the sweeps and the
 // statistics say when the cap was hit. Warm start: the impulses the contacts enter with.
 //
+// Cycles (SolverParams::latch_cycles). The activation test makes the local law
+// discontinuous, and a few contacts with small gaps can switch each other on and off for
+// ever: the sweeps cycle (contact/cycles.hpp tells a cycle from a slow solve by its
+// residuals). Once a cycle is found, the latch engages for the rest of the step: a contact
+// that carries an impulse stays active whatever its predicted gap, and one without an
+// impulse is still tested on g_hat. The cycling contacts then settle, and the solve goes on
+// to `tol`. What it costs: a latched contact may end the step with its gap closing less
+// than it could (at most its gap, below a few h |u_n|), never with an overlap. In the
+// W = 30 d silo at dt = 4e-3 the latch engaged on 36 of 9725 steps, and all but one then
+// converged (docs/contact.md, "Steps that stall").
+//
 // Coloured sweeps (SolverParams::coloured). The contacts are coloured so that no two of one
 // colour share a grain (walls, whose velocities the impulses do not change, do not count):
 // greedy, in the contacts' order (space order after a rebuild), each contact taking the
@@ -109,6 +120,7 @@ struct SolverParams {
   bool shuffle = false;       ///< sweep in a random order drawn anew each step (coloured: of the colours)
   bool coloured = false;      ///< coloured sweeps (above), parallel over each colour's contacts
   std::uint64_t seed = 12345; ///< seed of the shuffle (with the step number: deterministic)
+  bool latch_cycles = true;   ///< on a cycle of the sweeps, keep contacts with P_n > 0 active (above)
 };
 
 /// Per-step statistics, returned to the caller (the module never prints).
@@ -116,6 +128,7 @@ struct ContactStats {
   int sweeps = 0;                    ///< NLGS sweeps done
   double residual = 0.0;             ///< sum|dP| / sum|P| at the last check
   bool cap_hit = false;              ///< true when max_sweeps ran out before tol
+  bool latched = false;              ///< true when a cycle was found and the latch engaged
   double max_interpenetration = 0.0; ///< max overlap -g^{n+1} after the step (length)
   std::size_t contacts = 0;          ///< candidate contacts
   std::size_t active = 0;            ///< contacts with P_n > 0
