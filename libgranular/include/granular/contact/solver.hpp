@@ -63,7 +63,9 @@
 // to `tol`. What it costs: a latched contact may end the step with its gap closing less
 // than it could (at most its gap, below a few h |u_n|), never with an overlap. In the
 // W = 30 d silo at dt = 4e-3 the latch engaged on 36 of 9725 steps, and all but one then
-// converged (docs/contact.md, "Steps that stall").
+// converged; in the W = 90 d silo at dt = 2e-3 on 1387 of 129700, all converged, and the
+// cap was then hit on 0.085 % of the steps instead of 1.12 % (docs/contact.md, "Steps that
+// stall").
 //
 // Coloured sweeps (SolverParams::coloured). The contacts are coloured so that no two of one
 // colour share a grain (walls, whose velocities the impulses do not change, do not count):
