@@ -8,8 +8,10 @@
 // its step 616 (t = 2.464), as snapshot() wrote it (data/stalled_step_w30_dt4e-3.bin; 852
 // grains, with their impulses as the warm start). Without the latch its sweeps cycle: at a
 // cap of 3000 it stops at a residual near 3e-3. With it the step converges to tol 1e-4
-// within the silo's cap of 1000, the impulses obey the contact law, and no overlap above
-// 1e-3 d is left.
+// within the silo's cap of 1000, no overlap above 1e-3 d is left, and the end velocities
+// obey the law to 1e-5 sqrt(g d) (active contacts at their target normal velocity,
+// sticking ones without slip, sliding ones against it, passive ones separating or passive
+// by their predicted gap), except that the latch holds some contact active with a gap.
 #include <granular/contact/cycles.hpp>
 #include <granular/contact/silo.hpp>
 
@@ -123,15 +125,45 @@ TEST(ContactCycles, TheLatchLetsTheStalledStepConverge) {
   EXPECT_FALSE(st.cap_hit);
   EXPECT_LE(st.residual, 1e-4);
   EXPECT_LE(st.max_interpenetration, 1e-3);
-  // the law: P_n >= 0 and Coulomb, contact by contact
-  const double mu = 0.5;
-  std::size_t active = 0;
+  // the law at the end velocities, contact by contact (the walls are at rest): an active
+  // contact reaches its target normal velocity, and sticks unless it slides at mu P_n
+  // against its slip; a passive one separates at least as fast as its target, or was
+  // passive by its predicted gap. g_hat is that of the activation test, on the velocity
+  // without the contact's own impulse, b_n = u_n - W_nn P_n; an active contact with
+  // g_hat > 0 is one the latch holds
+  const auto& d = s.disks();
+  const double h = 0.004, theta = 0.5, mu = 0.5;
+  double worst_normal = 0.0, worst_stick = 0.0;
+  std::size_t latched_open = 0, sliding = 0;
   for (const auto& c : s.contacts()) {
-    EXPECT_GE(c.pn, 0.0);
-    EXPECT_LE(std::abs(c.pt), mu * c.pn * (1 + 1e-12) + 1e-300);
-    active += c.pn > 0.0 ? 1 : 0;
+    const bool wall = c.is_wall();
+    const double vjx = wall ? 0.0 : d.vx[c.j], vjy = wall ? 0.0 : d.vy[c.j];
+    const double spin = d.r[c.i] * d.omega[c.i] + (wall ? 0.0 : d.r[c.j] * d.omega[c.j]);
+    const double un = (vjx - d.vx[c.i]) * c.nx + (vjy - d.vy[c.i]) * c.ny;
+    const double ut = -(vjx - d.vx[c.i]) * c.ny + (vjy - d.vy[c.i]) * c.nx - spin;
+    const double bn = un - c.wn * c.pn;
+    const double g_hat = c.gap + h * (1.0 - theta) * c.un0 + h * (1.0 - theta * c.en) * bn;
+    if (c.pn > 0.0) {
+      worst_normal = std::max(worst_normal, std::abs(un - c.target));
+      latched_open += g_hat > 0.0 ? 1 : 0;
+      if (std::abs(c.pt) < mu * c.pn * (1 - 1e-9))
+        worst_stick = std::max(worst_stick, std::abs(ut));
+      else {
+        ++sliding;
+        EXPECT_LE(c.pt * ut, 0.0) << "a sliding contact's friction opposes its slip";
+      }
+    } else if (g_hat <= 0.0) {
+      worst_normal = std::max(worst_normal, std::max(0.0, c.target - un));
+    }
   }
-  EXPECT_EQ(active, st.active);
+  // the solve stops at a residual near 1e-7, and both come out near 2e-7 sqrt(g d): 1e-5
+  // is 2.5e-3 of one step's gravity, h g = 0.004
+  EXPECT_LE(worst_normal, 1e-5);
+  EXPECT_LE(worst_stick, 1e-5);
+  EXPECT_GT(latched_open, 0u) << "the latch held no contact open: nothing was latched";
+  std::printf("at the end: worst normal velocity off the law %.2e, worst sticking slip %.2e, %zu sliding, "
+              "%zu active with g_hat > 0 (latched open)\n",
+              worst_normal, worst_stick, sliding, latched_open);
   std::printf("with the latch: %d sweeps, residual %.3e, %zu active contacts, overlap %.2e\n", st.sweeps,
               st.residual, st.active, st.max_interpenetration);
 }
