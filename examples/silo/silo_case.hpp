@@ -461,6 +461,9 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   params.dt_max = 0.5 * h_min / std::sqrt(r.effective_L);
   params.viscous.tolerance = s.viscous_tolerance;
   params.pressure.tolerance = s.pressure_tolerance;
+  // Most leaves are coarse (the static bulk, the air), and the sawtooth relaxes them again
+  // at every finer level; once per finer level is enough (docs/silo.md, "Speed")
+  params.viscous.coarser_leaf_relaxations = 1;
   // With the exit box the plain V-cycles slow down at the end of the discharge, once air
   // flows through the outlet into the box: at maxlevel 6 44 of 1623 steps reached the cap
   // of 30 cycles (from t = 100) and were retried, where one BiCGStab iteration (two cycles)

@@ -19,6 +19,34 @@ const int west = Topology<2>::direction({-1, 0}), east = Topology<2>::direction(
 const int south = Topology<2>::direction({0, -1}), north = Topology<2>::direction({0, 1});
 constexpr Halo five_point{1, false};
 
+/// One Gauss-Seidel sweep of a block without a resolution jump around it, row by row, left
+/// to right: e_c = (a_e e_e + a_s e_s + a_n e_n - h^2 r_c + a_w e_w) / diag. Along a row only
+/// the west neighbour changes under an update, so the rest is gathered over the whole row
+/// first (no dependence from one cell to the next), and the sequential pass carries one
+/// multiply-add and a product per cell, where the whole stencil and a division stood on the
+/// chain from one cell to the next. The same sweep, in the same order.
+inline void relax_interior_block(double* e, const double* r, const double* ax, const double* ay,
+                                 const double* lam, int B, std::ptrdiff_t P, double h2) {
+  constexpr int most = 64; // Tree's largest block side
+  double rest[most], west_weight[most], inverse[most];
+  for (int j = 0; j < B; ++j) {
+    const int row = j * static_cast<int>(P);
+    for (int i = 0; i < B; ++i) {
+      const int c = i + row;
+      const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+      const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+      rest[i] = ae * e[c + 1] + as * e[c - P] + an * e[c + P] - h2 * r[c];
+      west_weight[i] = aw;
+      inverse[i] = 1.0 / (aw + ae + as + an - (lam ? lam[c] * h2 : 0.0));
+    }
+    double left = e[row - 1];
+    for (int i = 0; i < B; ++i) {
+      left = (rest[i] + west_weight[i] * left) * inverse[i];
+      e[i + row] = left;
+    }
+  }
+}
+
 /// The coarse value at a fine cell's position along a coarse face, quadratic through the
 /// coarse cell m and its neighbours m[+-step]; sign is the side of the coarse centre the
 /// fine cell lies on (the fine centre is a quarter of a coarse cell away).
@@ -317,7 +345,7 @@ template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op
     }
 }
 
-void Poisson::relax(int k) {
+void Poisson::relax(int k, bool coarser) {
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the 5-point formula here
@@ -330,9 +358,18 @@ void Poisson::relax(int k) {
 #pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {
     const std::int32_t b = blocks[static_cast<std::size_t>(m)];
+    if (!coarser && t_.topology().key(b).level < k) continue;
     double* e = t_.cells(e_, b);
     const double* r = t_.cells(r_, b);
     const double h2 = t_.h(b) * t_.h(b);
+    const std::int32_t* nb = t_.topology().neighbours(b);
+    if (nb[west] != Tree::Topo::missing && nb[east] != Tree::Topo::missing &&
+        nb[south] != Tree::Topo::missing && nb[north] != Tree::Topo::missing) {
+      relax_interior_block(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b),
+                           lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, t_.block_size(), t_.stride(),
+                           h2);
+      continue;
+    }
     const auto update = [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; };
     for_each_equation(b, e_, update);
   }

@@ -121,6 +121,60 @@ inline void y_equation(const double* u, const double* v, const Coefficients& k, 
   diag = en + es + shear_diag;
 }
 
+/// One row of the coupled Gauss-Seidel sweep (cells (0 .. B - 1, j), u then v at each cell,
+/// left to right). Along the row only three values change under an update: u and v of the
+/// cell to the left, and u of the cell itself before its v. Everything else the two
+/// equations read is fixed for the row, so it is gathered first, over the whole row at once
+/// (no dependence from one cell to the next, so the cells' work overlaps), and the
+/// sequential pass carries only
+///   u_c = (Kx + ax_u u_w + ax_v v_w) / d_x,   v_c = (Ky + ay_c u_c + ay_u u_w + ay_v v_w) / d_y
+/// a few operations deep, where the full equations put their whole stencil and a division
+/// on the chain from one cell to the next (twice as slow, measured in the silo). The same
+/// sweep, in the same order: the weights are those of x_equation and y_equation (the terms
+/// in u_c of the x-equation and v_c of the y-equation cancel, and are left out).
+inline void relax_row(double* u, double* v, const double* ru, const double* rv, const double* lam,
+                      const Coefficients& k, int j, std::ptrdiff_t P, double h2) {
+  constexpr int most = 64; // Tree's largest block side
+  const int B = k.B;
+  double Kx[most], ax_u[most], ax_v[most], ix[most], Ky[most], ay_c[most], ay_u[most], ay_v[most], iy[most];
+  const int row = j * static_cast<int>(P);
+  const double* V = k.vertex;
+  for (int i = 0; i < B; ++i) {
+    const int c = i + row, S = static_cast<int>(P);
+    const double ew = k.fx[i + j * (B + 1)], ee = k.fx[i + 1 + j * (B + 1)];
+    const double es = k.fy[i + j * B], en = k.fy[i + (j + 1) * B];
+    const double el = V[c], er = V[c + 1], tl = V[c + S], tr = V[c + 1 + S];
+    const double shear_diag = 0.25 * (el + er + tl + tr);
+    const double shift = lam ? lam[c] * h2 : 0.0;
+    // the strains at the lower-left, lower-right, upper-left and upper-right vertices
+    // without u_c, u_w and v_w; with v_c for the x-equation (added below), without for the y
+    const double s0 = -u[c - S] - u[c - 1 - S] + v[c - S] - v[c - 1 - S];
+    const double s1 = u[c + 1] - u[c + 1 - S] - u[c - S] + v[c + 1] + v[c + 1 - S] - v[c - S];
+    const double s2 = u[c + S] + u[c + S - 1] + v[c + S] - v[c + S - 1];
+    const double s3 = u[c + 1 + S] + u[c + S] - u[c + 1] + v[c + 1 + S] + v[c + 1] - v[c + S];
+    const double vc = v[c];
+    Kx[i] = ee * u[c + 1] + 0.25 * (tl * (s2 + vc) + tr * (s3 - vc) - el * (s0 + vc) - er * (s1 - vc)) -
+            h2 * ru[c];
+    ax_u[i] = ew - 0.25 * (tl + el);
+    ax_v[i] = 0.25 * (el - tl);
+    ix[i] = 1.0 / (ee + ew + shear_diag - shift);
+    Ky[i] = en * v[c + S] + es * v[c - S] + 0.25 * (er * s1 + tr * s3 - el * s0 - tl * s2) - h2 * rv[c];
+    ay_c[i] = 0.25 * (er - tr - el + tl);
+    ay_u[i] = 0.25 * (tl - el);
+    ay_v[i] = 0.25 * (el + tl);
+    iy[i] = 1.0 / (en + es + shear_diag - shift);
+  }
+  double uw = u[row - 1], vw = v[row - 1];
+  for (int i = 0; i < B; ++i) {
+    const double uc = (Kx[i] + ax_u[i] * uw + ax_v[i] * vw) * ix[i];
+    const double vc = (Ky[i] + ay_c[i] * uc + ay_u[i] * uw + ay_v[i] * vw) * iy[i];
+    u[i + row] = uc;
+    v[i + row] = vc;
+    uw = uc;
+    vw = vc;
+  }
+}
+
 } // namespace
 
 StressPoints add_stress_points(Tree& t, const std::string& name) {
@@ -287,7 +341,7 @@ void Viscosity::restrict_residual() {
   t_.restrict_all(r_.y);
 }
 
-void Viscosity::relax(int k) {
+void Viscosity::relax(int k, bool coarser) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   const bool helmholtz = lambda_.id >= 0;
@@ -306,6 +360,7 @@ void Viscosity::relax(int k) {
 #pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {
     const std::int32_t b = blocks[static_cast<std::size_t>(m)];
+    if (!coarser && t_.topology().key(b).level < k) continue;
     double* u = t_.cells(e_.x, b);
     double* v = t_.cells(e_.y, b);
     const double* ru = t_.cells(r_.x, b);
@@ -313,24 +368,7 @@ void Viscosity::relax(int k) {
     const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
     const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    auto update_u = [&](int i, int j, int c, double shift) {
-      double off, diag;
-      x_equation(u, v, coef, i, j, P, off, diag);
-      u[c] = (off - h2 * ru[c]) / (diag - shift);
-    };
-    auto update_v = [&](int i, int j, int c, double shift) {
-      double off, diag;
-      y_equation(u, v, coef, i, j, P, off, diag);
-      v[c] = (off - h2 * rv[c]) / (diag - shift);
-    };
-    // cell by cell, u then v
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i) {
-        const int c = i + j * static_cast<int>(P);
-        const double shift = helmholtz ? lam[c] * h2 : 0.0;
-        update_u(i, j, c, shift);
-        update_v(i, j, c, shift);
-      }
+    for (int j = 0; j < B; ++j) relax_row(u, v, ru, rv, lam, coef, j, P, h2);
   }
 }
 

@@ -71,6 +71,12 @@ Result couette(const std::vector<Layer>& layers, int base, int fine, double band
   refine(t, base, fine, [&](double, double y) { return std::abs(y - band_at) < band; });
   qf::NSParams params;
   params.dt_max = 0.5 / (1 << fine); // the CFL limit of U on the finest cells: a constant step
+  // Steady means max |u^{n+1} - u^n| / dt <= steady_tol (1e-8): the viscous solves must
+  // leave velocity errors below that, not the default 1e-6 U. With 1e-6, at 64^2 the
+  // change fell to 1e-7 and then burst to 1e-6 .. 1e-5 every 150 steps or so (a solve that
+  // starts once the drift passes its tolerance), and whether a step under 1e-8 came up in
+  // 1000 was a matter of round-off.
+  params.viscous.tolerance = 1e-8;
   qf::NavierStokes ns(t, params);
   t.set_bc(ns.u.x, Side::bottom, qf::dirichlet(0.0));
   t.set_bc(ns.u.x, Side::top, qf::dirichlet(U));
@@ -160,8 +166,8 @@ TEST(LayeredCouette, CutInterfacesAcrossAResolutionJumpConvergeAtFirstOrder) {
   //
   // Interfaces at y = 1/3 and 2/3 (theta = 1/3 or 2/3 in every cut cell), the band
   // |y - 1/3| < 0.1 refined one level. Expected max error tau h / 6 in the coarse cut cell at
-  // y = 2/3, exactly first order; measured: 1.5625e-2, 7.8125e-3, 3.9063e-3 (orders 1.000, 1.000) after 92,
-  // 159 and 559 steps (16 s in all), at most 9 BiCGStab iterations, largest |u| 0.992 U, |v| 4e-9. Order >=
+  // y = 2/3, exactly first order; measured: 1.5625e-2, 7.8125e-3, 3.9063e-3 (orders 1.000, 1.000) after 93,
+  // 159 and 270 steps (3.2 s in all), at most 10 BiCGStab iterations, largest |u| 0.992 U, |v| 2e-9. Order >=
   // 0.9: the error is the cut cells' alone, exactly proportional to h.
   const std::vector<Layer> layers{{1.0 / 3, 1.0}, {2.0 / 3, 1e6}, {1.0, 1.0}};
   double error[3];

@@ -141,6 +141,32 @@ TEST(Poisson, AdaptiveCircleIsSecondOrder) {
   }
 }
 
+TEST(Poisson, CoarserLeavesRelaxedOncePerLevelGiveTheSameSolution) {
+  // MGParams::coarser_leaf_relaxations = 1: at each level the leaves coarser than it take
+  // one of the four relaxations only. On the adaptive circle (levels 6 and 8) the cycle
+  // still reaches 1e-10 within 15 cycles, as with every relaxation, and the solution is the
+  // every-relaxation one to 1e-10 of the solution's scale (its discretisation error is
+  // 1.9e-3).
+  qf::MGParams params;
+  params.tolerance = 1e-10;
+  const auto every = solve(6, cos_exact, cos_rhs, 8, params);
+  params.coarser_leaf_relaxations = 1;
+  const auto once = solve(6, cos_exact, cos_rhs, 8, params);
+  std::printf("every relaxation: %d cycles, error %.6e; once a level: %d cycles, error %.6e\n",
+              every.stats.cycles, every.max_error, once.stats.cycles, once.max_error);
+  ASSERT_TRUE(every.stats.converged);
+  ASSERT_TRUE(once.stats.converged);
+  EXPECT_LE(once.stats.cycles, 15);
+  double diff = 0.0;
+  for (const auto blk : every.tree->leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i)
+        diff =
+            std::max(diff, std::abs(every.tree->at(every.a, blk, i, j) - once.tree->at(once.a, blk, i, j)));
+  std::printf("largest difference %.2e\n", diff);
+  EXPECT_LE(diff, 1e-10);
+}
+
 namespace {
 /// The largest error of the leaf cells within two cells of a resolution jump (either side),
 /// and the largest error of the uniform grid at `reference` level over the same place (its

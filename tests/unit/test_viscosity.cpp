@@ -484,3 +484,37 @@ TEST(Viscosity, LayeredCouetteWithInterfacesInsideCellsConverges) {
     previous = err.l1;
   }
 }
+
+TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
+  // The sawtooth relaxes the leaves coarser than a level again at that level; relaxing them
+  // at the first of its relaxations only (MGParams::coarser_leaf_relaxations, as the silo
+  // does) is still a preconditioner of the same operator: the stiff layer at 1e4, whose jump
+  // of eta crosses the resolution jumps, converged to 1e-8 relative both ways, gives the
+  // same velocity to 1e-9 of its maximum, in about as many BiCGStab iterations.
+  qf::MGParams params;
+  params.galerkin = true;
+  params.tolerance = 1e-8;
+  params.max_cycles = 60;
+  auto a = jump_problem(1e4, 1.0, layer);
+  auto b = jump_problem(1e4, 1.0, layer);
+  const auto sa = a.viscosity->solve_bicgstab(params);
+  params.coarser_leaf_relaxations = 1;
+  const auto sb = b.viscosity->solve_bicgstab(params);
+  ASSERT_TRUE(sa.converged);
+  ASSERT_TRUE(sb.converged);
+  double diff = 0.0, scale = 0.0;
+  for (const auto blk : a.tree->leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i)
+        for (const auto comp : {&qf::Vector::x, &qf::Vector::y}) {
+          const double va = a.tree->at(a.u.*comp, blk, i, j), vb = b.tree->at(b.u.*comp, blk, i, j);
+          diff = std::max(diff, std::abs(va - vb));
+          scale = std::max(scale, std::abs(va));
+        }
+  std::printf("iterations %d (every relaxation) and %d (once a level), residuals %.2e and %.2e of %.2e; "
+              "largest difference %.2e of %.2e\n",
+              sa.iterations, sb.iterations, sa.residual_after, sb.residual_after, sa.residual_before, diff,
+              scale);
+  EXPECT_LE(diff, 1e-9 * scale);
+  EXPECT_LE(sb.iterations, sa.iterations + 4);
+}

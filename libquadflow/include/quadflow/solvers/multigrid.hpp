@@ -8,6 +8,11 @@
 // the correction starts as the prolongation of the coarser one and is relaxed nu times; the
 // leaves' correction is added to the solution. No smoothing on the way down: the down-leg
 // is the restriction alone. (A symmetric cycle, for CG, is solvers/galerkin.hpp.)
+//   The level-k grid holds the leaves coarser than k too, so a coarse leaf is relaxed again
+// at every finer level, nu times each: where most leaves are coarse (a static bulk, the
+// air) that is most of the work. MGParams::coarser_leaf_relaxations lets only the first few
+// of a level's relaxations take them in: their correction still answers the finer one
+// across the resolution jump, at a fraction of the cost.
 //
 // A Problem provides:
 //   int depth() const;                 finest level
@@ -15,7 +20,8 @@
 //   void restrict_residual();          residual to every level
 //   void coarse_solve();               exact correction on level 0
 //   void prolong_correction(int k);    level-k correction from level k - 1
-//   void relax(int k);                 one relaxation of the level-k correction
+//   void relax(int k, bool coarser);   one relaxation of the level-k correction, the leaves
+//                                      coarser than k included or not
 //   void apply_correction();           solution += leaves' correction
 // Solvers return statistics and never print; the caller logs and decides what a solve that
 // reached its cap means.
@@ -40,6 +46,9 @@ struct MGParams {
   int max_cycles = 30;
   int min_cycles = 0;
   int nrelax = 4; ///< relaxations per level and cycle (CG's symmetric cycle: nrelax / 2 each way)
+  /// of the nrelax relaxations of level k in the sawtooth, how many (the first) relax the
+  /// leaves coarser than k too; the others relax the level-k blocks only (all: the default)
+  int coarser_leaf_relaxations = 1 << 30;
   /// coarse levels by Galerkin products (solvers/galerkin.hpp) instead of rediscretised
   /// coefficients, in the cycle and in the Krylov solvers' preconditioner: for coefficient
   /// jumps of 1e4 to 1e6
@@ -63,7 +72,7 @@ template <class Problem> void mg_cycle(Problem& p, const MGParams& params, MGSta
   p.coarse_solve();
   for (int k = 1; k <= p.depth(); ++k) {
     p.prolong_correction(k);
-    for (int n = 0; n < params.nrelax; ++n) p.relax(k);
+    for (int n = 0; n < params.nrelax; ++n) p.relax(k, n < params.coarser_leaf_relaxations);
     st.relaxations += params.nrelax;
   }
   ++st.cycles;
