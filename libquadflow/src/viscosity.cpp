@@ -7,6 +7,7 @@
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -356,11 +357,14 @@ void Viscosity::relax(int k, bool coarser) {
     t_.fill_ghosts(e_.y, plan, stencil_halo);
   }
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
-  const auto n = static_cast<std::int64_t>(blocks.size());
+  // the cut's leaves in block order, which is by level: the coarser ones come first
+  const auto first =
+      coarser ? blocks.begin() : std::lower_bound(blocks.begin(), blocks.end(), t_.topology().level_begin(k));
+  const std::int32_t* list = blocks.data() + (first - blocks.begin());
+  const auto n = static_cast<std::int64_t>(blocks.end() - first);
 #pragma omp parallel for schedule(static) if (n > 16)
   for (std::int64_t m = 0; m < n; ++m) {
-    const std::int32_t b = blocks[static_cast<std::size_t>(m)];
-    if (!coarser && t_.topology().key(b).level < k) continue;
+    const std::int32_t b = list[m];
     double* u = t_.cells(e_.x, b);
     double* v = t_.cells(e_.y, b);
     const double* ru = t_.cells(r_.x, b);
