@@ -48,6 +48,38 @@ inline void bilinear_cells(int X, int Y, int B, std::ptrdiff_t P, const Sides& s
     }
 }
 
+/// One fine cell's row of A P, where no coarse cell it reaches is folded (the sides are
+/// away): its stencil s (radius R, (2R + 1)^2 couplings), spread by the bilinear P onto the
+/// W x W coarse cells from (x0, y0), into out. P is a product of 1D weights (3/4 on the
+/// cell's coarse cell, 1/4 on the next one towards it), so A P = Wy^T (s Wx): two small
+/// dense products, each output a short sum, where spreading coupling by coupling chains
+/// its updates through the same few memory words.
+template <int R> constexpr int spread_width() { return R + 3; }
+template <int R> inline void spread_row(const double* s, int X, int Y, int x0, int y0, double* out) {
+  constexpr int D = 2 * R + 1, W = spread_width<R>();
+  double wx[D][W] = {}, wy[D][W] = {};
+  for (int o = -R; o <= R; ++o) {
+    const int x = X + o, y = Y + o;
+    wx[o + R][(x >> 1) - x0] += 0.75;
+    wx[o + R][(x >> 1) + ((x & 1) ? 1 : -1) - x0] += 0.25;
+    wy[o + R][(y >> 1) - y0] += 0.75;
+    wy[o + R][(y >> 1) + ((y & 1) ? 1 : -1) - y0] += 0.25;
+  }
+  double t[D][W];
+  for (int oy = 0; oy < D; ++oy)
+    for (int c = 0; c < W; ++c) {
+      double sum = 0.0;
+      for (int ox = 0; ox < D; ++ox) sum += s[oy * D + ox] * wx[ox][c];
+      t[oy][c] = sum;
+    }
+  for (int r = 0; r < W; ++r)
+    for (int c = 0; c < W; ++c) {
+      double sum = 0.0;
+      for (int oy = 0; oy < D; ++oy) sum += wy[oy][r] * t[oy][c];
+      out[r * W + c] = sum;
+    }
+}
+
 /// Full weighting, the row of R = P^T / 4 for coarse cell (I, J): fine cell (X, Y)'s weight.
 inline double restriction_weight(int X, int Y, int I, int J, int B, std::ptrdiff_t P, const Sides& side,
                                  const double* fold) {
@@ -246,6 +278,11 @@ void GalerkinMG::galerkin(std::int32_t p) {
           if (!fine_cell(p, X, Y, q, i, j)) continue;
           const int R = radius(q), D = 2 * R + 1;
           const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
+          // the coarse cells the row reaches (a bound): none folded, the product separates
+          const int x0 = ((X - R) >> 1) - 1, y0 = ((Y - R) >> 1) - 1;
+          const int W = R == 1 ? spread_width<1>() : spread_width<2>();
+          const bool folded =
+              (x0 < 0 && side.w) || (x0 + W > B && side.e) || (y0 < 0 && side.s) || (y0 + W > B && side.n);
           for (int m = 0; m < C; ++m) {
             const double wr =
                 restriction_weight(X, Y, I, J, B, P, side, t_.cells(fold_[static_cast<std::size_t>(m)], p));
@@ -253,6 +290,17 @@ void GalerkinMG::galerkin(std::int32_t p) {
             for (int n = 0; n < C; ++n) {
               const double* s = sf + (std::size_t(m) * C + n) * D * D;
               double* a = acc + (std::size_t(m) * C + n) * 25;
+              if (!folded) {
+                double row[spread_width<2>() * spread_width<2>()];
+                R == 1 ? spread_row<1>(s, X, Y, x0, y0, row) : spread_row<2>(s, X, Y, x0, y0, row);
+                for (int r = 0; r < W; ++r)
+                  for (int c = 0; c < W; ++c) {
+                    const int dx = x0 + c - I, dy = y0 + r - J;
+                    if (dx >= -2 && dx <= 2 && dy >= -2 && dy <= 2)
+                      a[(dy + 2) * 5 + dx + 2] += wr * row[r * W + c];
+                  }
+                continue;
+              }
               const double* fold = t_.cells(fold_[static_cast<std::size_t>(n)], p);
               for (int oy = -R; oy <= R; ++oy)
                 for (int ox = -R; ox <= R; ++ox) {
