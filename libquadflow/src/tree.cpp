@@ -332,13 +332,35 @@ void Tree::fill_block_ghosts(Scalar f, std::int32_t b, Halo halo) {
 }
 
 void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo halo) const {
-  const bool w = topo_.neighbour(b, west) == Topo::outside, e = topo_.neighbour(b, east) == Topo::outside;
-  const bool s = topo_.neighbour(b, south) == Topo::outside, n = topo_.neighbour(b, north) == Topo::outside;
+  bool w = topo_.neighbour(b, west) == Topo::outside, e = topo_.neighbour(b, east) == Topo::outside;
+  bool s = topo_.neighbour(b, south) == Topo::outside, n = topo_.neighbour(b, north) == Topo::outside;
   if (!(w || e || s || n)) return;
   const int d = halo.depth, corner = halo.corners ? d : 0;
   const double hb = h(b);
   const double xl = domain_.x0, xr = domain_.x0 + domain_.width();
   const double yb = domain_.y0, yt = domain_.y0 + domain_.height();
+  // a side under one constant condition: the ghosts without the pieces' lookup
+  const auto constant_side = [&](int side, double* first, std::ptrdiff_t along, std::ptrdiff_t out,
+                                 int count) {
+    const BC* bc = cf.bc[side].constant();
+    if (!bc) return false;
+    for (int k = 1; k <= d; ++k) {
+      const double* mirror = first + (k - 1) * -out;
+      double* ghost = first + k * out;
+      if (bc->type == BCType::dirichlet)
+        for (int m = 0; m < count; ++m) ghost[m * along] = 2.0 * bc->value - mirror[m * along];
+      else
+        for (int m = 0; m < count; ++m)
+          ghost[m * along] = mirror[m * along] + 2.0 * ((k - 0.5) * hb) * bc->value;
+    }
+    return true;
+  };
+  if (w || e) {
+    const int j0 = s ? 0 : -corner, j1 = n ? B_ : B_ + corner;
+    // the ring's column beyond the side at distance k is first + k * out, its mirror first - (k - 1) * out
+    if (w && constant_side(0, a + j0 * P_, P_, -1, j1 - j0)) w = false;
+    if (e && constant_side(1, a + j0 * P_ + B_ - 1, P_, 1, j1 - j0)) e = false;
+  }
   if (w || e) {
     const int j0 = s ? 0 : -corner, j1 = n ? B_ : B_ + corner;
     for (int j = j0; j < j1; ++j) {
@@ -355,6 +377,8 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
       }
     }
   }
+  if (s && constant_side(2, a - corner, 1, -P_, B_ + 2 * corner)) s = false;
+  if (n && constant_side(3, a - corner + (B_ - 1) * P_, 1, P_, B_ + 2 * corner)) n = false;
   if (s || n) {
     for (int i = -corner; i < B_ + corner; ++i) {
       const double xc = x(b, i), t0 = xc - 0.5 * hb, t1 = xc + 0.5 * hb;

@@ -109,6 +109,10 @@ public:
     return sum / (t1 - t0);
   }
 
+  /// The side's one condition, if one constant condition covers it all (then every ghost is
+  /// 2 g - interior or interior + 2 delta g, with no piece to look up): nullptr otherwise.
+  const BC* constant() const { return pieces_.size() == 1 && !pieces_[0].bc.fn ? &pieces_[0].bc : nullptr; }
+
   /// The fraction of [t0, t1] that pieces of this type cover.
   double fraction(double t0, double t1, BCType type) const {
     double covered = 0.0;
