@@ -13,6 +13,7 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <utility>
 
 namespace {
 
@@ -238,6 +239,19 @@ const auto disk = [](double x, double y) { return std::hypot(x, y) < 0.2; };
 /// a stiff layer on the bottom wall whose top crosses the refined band, so that the jump of
 /// eta crosses resolution jumps
 const auto layer = [](double x, double y) { return y < -0.1 + 0.1 * std::sin(6 * x); };
+/// the largest difference of two solutions of the same problem, and the largest |u| of the first
+std::pair<double, double> largest_difference(const Jump& a, const Jump& b) {
+  double diff = 0.0, scale = 0.0;
+  for (const auto blk : a.tree->leaves())
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i)
+        for (const auto comp : {&qf::Vector::x, &qf::Vector::y}) {
+          const double va = a.tree->at(a.u.*comp, blk, i, j), vb = b.tree->at(b.u.*comp, blk, i, j);
+          diff = std::max(diff, std::abs(va - vb));
+          scale = std::max(scale, std::abs(va));
+        }
+  return {diff, scale};
+}
 } // namespace
 
 TEST(Viscosity, ViscosityContrastsUpTo1e6ConvergeWithGalerkinBiCGStab) {
@@ -282,15 +296,7 @@ TEST(Viscosity, GalerkinAndRediscretisedCyclesReachTheSameSolution) {
   const auto sb = b.viscosity->solve_bicgstab(params);
   ASSERT_TRUE(sa.converged);
   ASSERT_TRUE(sb.converged);
-  double diff = 0.0, scale = 0.0;
-  for (const auto blk : a.tree->leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i)
-        for (const auto comp : {&qf::Vector::x, &qf::Vector::y}) {
-          const double va = a.tree->at(a.u.*comp, blk, i, j), vb = b.tree->at(b.u.*comp, blk, i, j);
-          diff = std::max(diff, std::abs(va - vb));
-          scale = std::max(scale, std::abs(va));
-        }
+  const auto [diff, scale] = largest_difference(a, b);
   std::printf("iterations %d and %d; largest difference %.2e of %.2e\n", sa.iterations, sb.iterations, diff,
               scale);
   EXPECT_LE(diff, 1e-9 * scale);
@@ -502,15 +508,7 @@ TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
   const auto sb = b.viscosity->solve_bicgstab(params);
   ASSERT_TRUE(sa.converged);
   ASSERT_TRUE(sb.converged);
-  double diff = 0.0, scale = 0.0;
-  for (const auto blk : a.tree->leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i)
-        for (const auto comp : {&qf::Vector::x, &qf::Vector::y}) {
-          const double va = a.tree->at(a.u.*comp, blk, i, j), vb = b.tree->at(b.u.*comp, blk, i, j);
-          diff = std::max(diff, std::abs(va - vb));
-          scale = std::max(scale, std::abs(va));
-        }
+  const auto [diff, scale] = largest_difference(a, b);
   std::printf("iterations %d (every relaxation) and %d (once a level), residuals %.2e and %.2e of %.2e; "
               "largest difference %.2e of %.2e\n",
               sa.iterations, sb.iterations, sa.residual_after, sb.residual_after, sa.residual_before, diff,
