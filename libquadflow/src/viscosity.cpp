@@ -130,7 +130,7 @@ inline void y_equation(const double* u, const double* v, const Coefficients& k, 
 /// sequential pass carries only
 ///   u_c = (Kx + ax_u u_w + ax_v v_w) / d_x,   v_c = (Ky + ay_c u_c + ay_u u_w + ay_v v_w) / d_y
 /// a few operations deep, where the full equations put their whole stencil and a division
-/// on the chain from one cell to the next (twice as slow, measured in the silo). The same
+/// on the chain from one cell to the next (1.75 times slower, measured in the silo). The same
 /// sweep, in the same order: the weights are those of x_equation and y_equation (the terms
 /// in u_c of the x-equation and v_c of the y-equation cancel, and are left out).
 inline void relax_row(double* u, double* v, const double* ru, const double* rv, const double* lam,
