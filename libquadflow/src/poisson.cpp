@@ -7,7 +7,6 @@
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
-#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -355,14 +354,7 @@ void Poisson::relax(int k, bool coarser) {
   else
     t_.fill_ghosts(e_, plan, five_point);
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
-  // the cut's leaves in block order, which is by level: the coarser ones come first
-  const auto first =
-      coarser ? blocks.begin() : std::lower_bound(blocks.begin(), blocks.end(), t_.topology().level_begin(k));
-  const std::int32_t* list = blocks.data() + (first - blocks.begin());
-  const auto n = static_cast<std::int64_t>(blocks.end() - first);
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t m = 0; m < n; ++m) {
-    const std::int32_t b = list[m];
+  for_each_cut_leaf(t_, blocks, k, coarser, [&](std::int32_t b) {
     double* e = t_.cells(e_, b);
     const double* r = t_.cells(r_, b);
     const double h2 = t_.h(b) * t_.h(b);
@@ -372,11 +364,11 @@ void Poisson::relax(int k, bool coarser) {
       relax_interior_block(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b),
                            lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, t_.block_size(), t_.stride(),
                            h2);
-      continue;
+      return;
     }
     const auto update = [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; };
     for_each_equation(b, e_, update);
-  }
+  });
 }
 
 // out = A_k in on the level-k grid: the operator relax(k) solves, jump ghosts included.

@@ -7,7 +7,6 @@
 #include "quadflow/solvers/krylov.hpp"
 #include "quadflow/tree/iterate.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -357,14 +356,7 @@ void Viscosity::relax(int k, bool coarser) {
     t_.fill_ghosts(e_.y, plan, stencil_halo);
   }
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
-  // the cut's leaves in block order, which is by level: the coarser ones come first
-  const auto first =
-      coarser ? blocks.begin() : std::lower_bound(blocks.begin(), blocks.end(), t_.topology().level_begin(k));
-  const std::int32_t* list = blocks.data() + (first - blocks.begin());
-  const auto n = static_cast<std::int64_t>(blocks.end() - first);
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t m = 0; m < n; ++m) {
-    const std::int32_t b = list[m];
+  for_each_cut_leaf(t_, blocks, k, coarser, [&](std::int32_t b) {
     double* u = t_.cells(e_.x, b);
     double* v = t_.cells(e_.y, b);
     const double* ru = t_.cells(r_.x, b);
@@ -373,7 +365,7 @@ void Viscosity::relax(int k, bool coarser) {
     const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
     for (int j = 0; j < B; ++j) relax_row(u, v, ru, rv, lam, coef, j, P, h2);
-  }
+  });
 }
 
 void Viscosity::apply_level(int k, Vector in, Vector out) {

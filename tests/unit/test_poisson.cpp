@@ -7,6 +7,8 @@
 #include <Eigen/SparseLU>
 #include <quadflow/tree/iterate.hpp>
 
+#include "fixed_point.hpp"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -165,6 +167,38 @@ TEST(Poisson, CoarserLeavesRelaxedOncePerLevelGiveTheSameSolution) {
             std::max(diff, std::abs(every.tree->at(every.a, blk, i, j) - once.tree->at(once.a, blk, i, j)));
   std::printf("largest difference %.2e\n", diff);
   EXPECT_LE(diff, 1e-10);
+  EXPECT_GT(diff, 0.0) << "the option changed nothing in the cycle";
+}
+
+TEST(Poisson, RelaxationSolvesTheEquationsTheOperatorApplies) {
+  // Blocks away from resolution jumps relax by rows gathered ahead (relax_interior_block),
+  // apart from the equations apply() uses: a random correction whose residual is the
+  // operator applied to it must not move (fixed_point.hpp). On a uniform tree (level 6),
+  // where apply()'s flux form and the relaxation's equations are one operator (at
+  // resolution jumps they differ by design, and such blocks keep the general sweep):
+  // variable alpha, Helmholtz lambda, Dirichlet sides. Measured 4.4e-16; the west weight
+  // made 1e-3 too large moved it by 4.6e-4.
+  qf::Tree t(qf::Domain{-0.5, -0.5, 1.0, 1, 1}, qf::TreeOptions{8, 6});
+  for (;;) {
+    const auto st = t.adapt_cells(
+        [&](std::int32_t b, int, int) { return t.level(b) < 6 ? Decision::refine : Decision::keep; });
+    if (st.refined == 0) break;
+  }
+  auto a = t.add_scalar("a"), b = t.add_scalar("b"), lambda = t.add_scalar("lambda");
+  auto alpha = t.add_face_vector("alpha");
+  for (const auto blk : t.leaves()) {
+    double* fx = t.face_x(alpha, blk);
+    double* fy = t.face_y(alpha, blk);
+    for (int k = 0; k < 8 * 9; ++k) fx[k] = fy[k] = 1.0 + 0.5 * std::sin(0.37 * k + blk);
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) t.at(lambda, blk, i, j) = -3.0;
+  }
+  t.sync_faces(alpha);
+  for (auto side : {Side::left, Side::right, Side::bottom, Side::top}) t.set_bc(a, side, qf::dirichlet(0.0));
+  qf::Poisson poisson(t, a, b, alpha, lambda);
+  const double moved = relaxation_moves_its_fixed_point(poisson);
+  std::printf("the fixed point moved by %.2e of its size\n", moved);
+  EXPECT_LE(moved, 1e-12);
 }
 
 namespace {

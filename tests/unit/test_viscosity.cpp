@@ -5,6 +5,8 @@
 #include <quadflow/solvers/viscosity.hpp>
 #include <quadflow/tree/iterate.hpp>
 
+#include "fixed_point.hpp"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -491,6 +493,21 @@ TEST(Viscosity, LayeredCouetteWithInterfacesInsideCellsConverges) {
   }
 }
 
+TEST(Viscosity, RelaxationSolvesTheEquationsTheOperatorApplies) {
+  // The leaves' sweep (relax_row) gathers each row's fixed part ahead of the cell-by-cell
+  // pass, its weights written apart from the stresses apply() takes: a random correction
+  // whose residual is the operator applied to it must not move (fixed_point.hpp). On a
+  // uniform tree (level 7), where apply()'s flux form and the relaxation's equations are one
+  // operator (at resolution jumps they differ by design: the leaf tiling's synchronised
+  // faces against each cut's own ghosts): the stiff layer at 1e4, walls on all sides, both
+  // components coupled. Measured 5.6e-16; one weight of the cross coupling with a wrong
+  // sign moved it by 0.33.
+  auto p = jump_problem(1e4, 1.0, layer, 7);
+  const double moved = relaxation_moves_its_fixed_point(*p.viscosity);
+  std::printf("the fixed point moved by %.2e of its size\n", moved);
+  EXPECT_LE(moved, 1e-12);
+}
+
 TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
   // The sawtooth relaxes the leaves coarser than a level again at that level; relaxing them
   // at the first of its relaxations only (MGParams::coarser_leaf_relaxations, as the silo
@@ -515,4 +532,5 @@ TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
               scale);
   EXPECT_LE(diff, 1e-9 * scale);
   EXPECT_LE(sb.iterations, sa.iterations + 4);
+  EXPECT_NE(sa.residual_after, sb.residual_after) << "the option changed nothing in the cycle";
 }

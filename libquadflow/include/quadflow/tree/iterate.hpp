@@ -32,6 +32,20 @@ template <class F> void for_each_level(const Tree& tree, int k, F&& f) {
   for (std::int32_t b = b0; b < b1; ++b) f(b);
 }
 
+/// f(block) for the leaves of the tree cut at level k (`leaves`: the cut's, in block order),
+/// in parallel; with coarser false, only those of level k itself. Blocks are stored by
+/// level, so those are the list's tail.
+template <class F>
+void for_each_cut_leaf(const Tree& tree, const std::vector<std::int32_t>& leaves, int k, bool coarser,
+                       F&& f) {
+  const auto first = coarser ? leaves.begin()
+                             : std::lower_bound(leaves.begin(), leaves.end(), tree.topology().level_begin(k));
+  const std::int32_t* list = leaves.data() + (first - leaves.begin());
+  const auto n = static_cast<std::int64_t>(leaves.end() - first);
+#pragma omp parallel for schedule(static) if (n > 16)
+  for (std::int64_t m = 0; m < n; ++m) f(list[m]);
+}
+
 /// f(block, i, j) for every x-face of the leaf tiling, each once (tree.owned_faces): face i
 /// of row j is the west side of cell (i, j); at a resolution jump the fine faces are visited.
 template <class F> void for_each_face_x(const Tree& tree, F&& f) {
