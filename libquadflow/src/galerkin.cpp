@@ -2,6 +2,8 @@
 // solvers/galerkin.hpp.
 #include "quadflow/solvers/galerkin.hpp"
 
+#include "quadflow/tree/owned.hpp"
+
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
@@ -177,19 +179,15 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
   // the leaves' own, then the Galerkin products from the finest level down
   const auto leaves = t_.leaves();
   const auto nleaves = static_cast<std::int64_t>(leaves.size());
-#pragma omp parallel for schedule(static) if (nleaves > 16)
-  for (std::int64_t m = 0; m < nleaves; ++m) {
-    const auto b = leaves[static_cast<std::size_t>(m)];
+  for_each_owned_block(topo, leaves.data(), nleaves, [&](std::int32_t b) {
     double* st = coef_.data() + offset_[static_cast<std::size_t>(b)];
     leaf_stencil(b, st);
     fold_boundaries(b, st);
-  }
-  for (int k = depth - 1; k >= 0; --k) {
-    const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
-    for (std::int32_t p = b0; p < b1; ++p)
+  });
+  for (int k = depth - 1; k >= 0; --k)
+    for_each_owned_range(topo, topo.level_begin(k), topo.level_begin(k + 1), [&](std::int32_t p) {
       if (!topo.is_leaf(p)) galerkin(p);
-  }
+    });
   // level 0, assembled from its stencils
   if (!coarse_) coarse_ = std::make_unique<Coarse>(); // kept across builds: its pattern is reused
   const Domain& dom = t_.domain();
@@ -372,9 +370,12 @@ void GalerkinMG::relax_blocks(const std::int32_t* list, std::int32_t first, std:
                               bool reverse) {
   const int B = t_.block_size(), C = C_;
   const auto P = t_.stride();
-#pragma omp parallel for schedule(static) if (count > 16)
-  for (std::int64_t at = 0; at < count; ++at) {
-    const std::int32_t b = list ? list[at] : first + static_cast<std::int32_t>(at);
+  const auto& topo = t_.topology();
+  const auto block_of = [&](std::int64_t at) {
+    return list ? list[at] : first + static_cast<std::int32_t>(at);
+  };
+  for_each_owned(topo, count, block_of, [&](std::int64_t at) {
+    const std::int32_t b = block_of(at);
     double* e[2] = {t_.cells(e_[0], b), C > 1 ? t_.cells(e_[1], b) : nullptr};
     const double* f[2] = {t_.cells(f_[0], b), C > 1 ? t_.cells(f_[1], b) : nullptr};
     const double* st = stencil(b);
@@ -384,7 +385,7 @@ void GalerkinMG::relax_blocks(const std::int32_t* list, std::int32_t first, std:
     else
       radius(b) == 1 ? relax_block<2, 1>(st, e, f, B, P, reverse)
                      : relax_block<2, 2>(st, e, f, B, P, reverse);
-  }
+  });
 }
 
 void GalerkinMG::apply_level(int k, const Fields& in, const Fields& out) {
@@ -392,9 +393,7 @@ void GalerkinMG::apply_level(int k, const Fields& in, const Fields& out) {
   const int B = t_.block_size(), C = C_;
   const auto P = t_.stride();
   for (const auto f : in) t_.fill_ghosts_level(f, k, Halo{2, true});
-  const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
-  for (std::int32_t b = b0; b < b1; ++b) {
+  for_each_owned_range(topo, topo.level_begin(k), topo.level_begin(k + 1), [&](std::int32_t b) {
     const int R = radius(b), D = 2 * R + 1;
     const double* st = stencil(b);
     for (int m = 0; m < C; ++m) {
@@ -412,7 +411,7 @@ void GalerkinMG::apply_level(int k, const Fields& in, const Fields& out) {
           o[c] = sum;
         }
     }
-  }
+  });
 }
 
 void GalerkinMG::residual(int k) {
@@ -420,13 +419,14 @@ void GalerkinMG::residual(int k) {
   const auto& topo = t_.topology();
   const int B = t_.block_size();
   const auto P = t_.stride();
-  for (std::size_t m = 0; m < e_.size(); ++m)
-    for (std::int32_t b = topo.level_begin(k); b < topo.level_begin(k + 1); ++b) {
+  for_each_owned_range(topo, topo.level_begin(k), topo.level_begin(k + 1), [&](std::int32_t b) {
+    for (std::size_t m = 0; m < e_.size(); ++m) {
       double* w = t_.cells(w_[m], b);
       const double* f = t_.cells(f_[m], b);
       for (int j = 0; j < B; ++j)
         for (int i = 0; i < B; ++i) w[i + j * P] = f[i + j * P] - w[i + j * P];
     }
+  });
 }
 
 // Full weighting of the level-k residual (in w) onto level k - 1: the refined blocks' f is
@@ -435,9 +435,7 @@ void GalerkinMG::restrict_to(int k) {
   const auto& topo = t_.topology();
   const int B = t_.block_size();
   const auto P = t_.stride();
-  const std::int32_t b0 = topo.level_begin(k - 1), b1 = topo.level_begin(k);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
-  for (std::int32_t p = b0; p < b1; ++p) {
+  for_each_owned_range(topo, topo.level_begin(k - 1), topo.level_begin(k), [&](std::int32_t p) {
     const bool leaf = topo.is_leaf(p);
     if (leaf) {
       bool beside = false;
@@ -445,7 +443,7 @@ void GalerkinMG::restrict_to(int k) {
         const auto nb = topo.neighbours(p)[d];
         beside = nb >= 0 && nb != p && !topo.is_leaf(nb);
       }
-      if (!beside) continue;
+      if (!beside) return;
     }
     const Sides side = domain_sides(topo, p);
     for (std::size_t m = 0; m < e_.size(); ++m) {
@@ -467,7 +465,7 @@ void GalerkinMG::restrict_to(int k) {
             f[I + J * P] = sum;
         }
     }
-  }
+  });
 }
 
 void GalerkinMG::prolong_add(int k) {
@@ -475,10 +473,8 @@ void GalerkinMG::prolong_add(int k) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   fill(k - 1); // the coarser level's final correction, its rings included
-  for (std::size_t m = 0; m < e_.size(); ++m) {
-    const std::int32_t b0 = topo.level_begin(k), b1 = topo.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
-    for (std::int32_t b = b0; b < b1; ++b) {
+  for_each_owned_range(topo, topo.level_begin(k), topo.level_begin(k + 1), [&](std::int32_t b) {
+    for (std::size_t m = 0; m < e_.size(); ++m) {
       double* e = t_.cells(e_[m], b);
       double* w = t_.cells(w_[m], b);
       for (int j = 0; j < B; ++j)
@@ -487,7 +483,7 @@ void GalerkinMG::prolong_add(int k) {
       for (int j = 0; j < B; ++j)
         for (int i = 0; i < B; ++i) e[i + j * P] += w[i + j * P];
     }
-  }
+  });
 }
 
 // Level 0's unknowns in the sparse system: cell (i, j) of root block b, component m.

@@ -375,16 +375,12 @@ void Poisson::relax(int k, bool coarser) {
 void Poisson::apply_level(int k, Scalar in, Scalar out) {
   const auto& plan = t_.cut_plan(k);
   t_.fill_ghosts(in, plan, five_point);
-  const auto& blocks = plan.leaves;
-  const auto n = static_cast<std::int64_t>(blocks.size());
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t m = 0; m < n; ++m) {
-    const std::int32_t b = blocks[static_cast<std::size_t>(m)];
+  for_each_cut_leaf(t_, plan.leaves, k, true, [&](std::int32_t b) {
     const double* e = t_.cells(in, b);
     double* o = t_.cells(out, b);
     const double inv_h2 = 1.0 / (t_.h(b) * t_.h(b));
     for_each_equation(b, in, [&](int c, double off, double diag) { o[c] = (off - diag * e[c]) * inv_h2; });
-  }
+  });
 }
 
 void Poisson::prolong_correction(int k) {

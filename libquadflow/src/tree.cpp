@@ -2,6 +2,8 @@
 // transfer. The equations and choices are in tree/tree.hpp.
 #include "quadflow/tree/tree.hpp"
 
+#include "quadflow/tree/owned.hpp"
+
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
@@ -9,6 +11,10 @@
 namespace qf {
 
 namespace {
+/// The ghost fills and restrictions of at most this many blocks run on the calling thread:
+/// a block of them is too little work to share (docs/silo.md, "Two threads").
+constexpr std::int64_t ghost_serial_max = 64;
+
 constexpr int dir(int dx, int dy) { return Topology<2>::direction({dx, dy}); }
 const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0, 1);
 } // namespace
@@ -225,9 +231,12 @@ void Tree::restrict_all(Scalar f) {
 void Tree::restrict_level(Scalar f, int k) {
   if (k < 0 || k >= topo_.depth()) return; // the finest level has no children
   const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-  for (std::int32_t b = b0; b < b1; ++b)
-    if (!topo_.is_leaf(b)) restrict_block(f, b);
+  for_each_owned_range(
+      topo_, b0, b1,
+      [&](std::int32_t b) {
+        if (!topo_.is_leaf(b)) restrict_block(f, b);
+      },
+      ghost_serial_max);
 }
 
 // Cells [x0, x1) x [y0, y1) of block b (local indices, ghosts allowed) from its parent.
@@ -408,26 +417,28 @@ void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo) {
   for (std::size_t l = 0; l + 1 < plan.restrict_levels.size(); ++l) {
     const auto b0 = static_cast<std::int64_t>(plan.restrict_levels[l]);
     const auto b1 = static_cast<std::int64_t>(plan.restrict_levels[l + 1]);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int64_t n = b0; n < b1; ++n) restrict_block(f, plan.restrict_order[n]);
+    for_each_owned_block(
+        topo_, plan.restrict_order.data() + b0, b1 - b0, [&](std::int32_t b) { restrict_block(f, b); },
+        ghost_serial_max);
   }
   // blocks of the fill set below the cut are prolonged from: their corners are always read
   const Halo inner{halo.depth, true};
   for (std::size_t l = 0; l + 1 < plan.fill_levels.size(); ++l) {
     const auto b0 = static_cast<std::int64_t>(plan.fill_levels[l]);
     const auto b1 = static_cast<std::int64_t>(plan.fill_levels[l + 1]);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int64_t n = b0; n < b1; ++n) {
-      const auto b = plan.fill_order[n];
-      fill_block_ghosts(f, b, plan.leaf[static_cast<std::size_t>(b)] ? halo : inner);
-    }
+    for_each_owned_block(
+        topo_, plan.fill_order.data() + b0, b1 - b0,
+        [&](std::int32_t b) {
+          fill_block_ghosts(f, b, plan.leaf[static_cast<std::size_t>(b)] ? halo : inner);
+        },
+        ghost_serial_max);
   }
 }
 
 void Tree::fill_ghosts_level(Scalar f, int k, Halo halo) {
   const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-  for (std::int32_t b = b0; b < b1; ++b) fill_block_ghosts(f, b, halo);
+  for_each_owned_range(
+      topo_, b0, b1, [&](std::int32_t b) { fill_block_ghosts(f, b, halo); }, ghost_serial_max);
 }
 
 // ---- faces -------------------------------------------------------------------------------
@@ -621,14 +632,16 @@ void Tree::rebuild(std::vector<Key<2>> keys) {
     for (int f = 0; f < scalar_count(); ++f)
       if (!cells_[f].transient) fill_ghosts_level(Scalar{f}, k - 1);
     const std::int32_t b0 = topo_.level_begin(k), b1 = topo_.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 64)
-    for (std::int32_t b = b0; b < b1; ++b) {
-      if (from[b] >= 0) continue;
-      for (int f = 0; f < scalar_count(); ++f)
-        if (!cells_[f].transient) prolong(Scalar{f}, b);
-      for (int f = 0; f < face_count(); ++f)
-        if (!faces_[f].transient) prolong_block_faces(FaceVector{f}, b);
-    }
+    for_each_owned_range(
+        topo_, b0, b1,
+        [&](std::int32_t b) {
+          if (from[b] >= 0) return;
+          for (int f = 0; f < scalar_count(); ++f)
+            if (!cells_[f].transient) prolong(Scalar{f}, b);
+          for (int f = 0; f < face_count(); ++f)
+            if (!faces_[f].transient) prolong_block_faces(FaceVector{f}, b);
+        },
+        ghost_serial_max);
   }
 }
 

@@ -357,101 +357,102 @@ void PlicAdvection::sweep(int d, double dt, VolumeBudget& budget) {
   const auto n = static_cast<std::int64_t>(leaves.size());
   slots_.assign(static_cast<std::size_t>(n), VolumeBudget{});
   tracer_slots_.assign(static_cast<std::size_t>(n * ntr), VolumeBudget{});
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t q = 0; q < n; ++q) {
-    const std::int32_t b = leaves[q];
-    VolumeBudget s;
-    double* a = t_.cells(c_, b);
-    const double* ind = t_.cells(cc_, b);
-    const double h = t_.h(b), h2 = h * h, k = dt / h;
-    // faces of cell (i, j) in direction d: left at fl, right at fl + next
-    const double* F = d == 0 ? t_.face_x(flux_, b) : t_.face_y(flux_, b);
-    const double* U = d == 0 ? t_.face_x(uf_, b) : t_.face_y(uf_, b);
-    const int row = d == 0 ? B + 1 : B; // face index stride between rows
-    const int next = d == 0 ? 1 : B;    // from the left face to the right face
-    // an empty block whose faces move nothing keeps its zeros and adds nothing to the budget
-    if (!dry(a, ind, P, B, F, U, B * (B + 1))) {
-      // The budget terms are summed per column i over the rows, then over the columns (a
-      // fixed order, so the same bits for any thread count), and the clamp is a select: the
-      // row loop then has no branch and no carried dependence across i, and vectorises.
-      double div[max_block], chg[max_block], clp[max_block], worst[max_block];
-      for (int i = 0; i < B; ++i) div[i] = chg[i] = clp[i] = worst[i] = 0.0;
-      for (int j = 0; j < B; ++j) {
-        double* ar = a + j * P;
-        const double* ir = ind + j * P;
-        const double* Fr = F + j * row;
-        const double* Ur = U + j * row;
+  for_each_owned(
+      t_.topology(), n, [&](std::int64_t q) { return leaves[q]; },
+      [&](std::int64_t q) {
+        const std::int32_t b = leaves[q];
+        VolumeBudget s;
+        double* a = t_.cells(c_, b);
+        const double* ind = t_.cells(cc_, b);
+        const double h = t_.h(b), h2 = h * h, k = dt / h;
+        // faces of cell (i, j) in direction d: left at fl, right at fl + next
+        const double* F = d == 0 ? t_.face_x(flux_, b) : t_.face_y(flux_, b);
+        const double* U = d == 0 ? t_.face_x(uf_, b) : t_.face_y(uf_, b);
+        const int row = d == 0 ? B + 1 : B; // face index stride between rows
+        const int next = d == 0 ? 1 : B;    // from the left face to the right face
+        // an empty block whose faces move nothing keeps its zeros and adds nothing to the budget
+        if (!dry(a, ind, P, B, F, U, B * (B + 1))) {
+          // The budget terms are summed per column i over the rows, then over the columns (a
+          // fixed order, so the same bits for any thread count), and the clamp is a select: the
+          // row loop then has no branch and no carried dependence across i, and vectorises.
+          double div[max_block], chg[max_block], clp[max_block], worst[max_block];
+          for (int i = 0; i < B; ++i) div[i] = chg[i] = clp[i] = worst[i] = 0.0;
+          for (int j = 0; j < B; ++j) {
+            double* ar = a + j * P;
+            const double* ir = ind + j * P;
+            const double* Fr = F + j * row;
+            const double* Ur = U + j * row;
 #pragma omp simd
-        for (int i = 0; i < B; ++i) {
-          const int fl = i;
-          const double old = ar[i];
-          const double corr = ir[i] * k * (Ur[fl + next] - Ur[fl]);
-          const double v = old - k * (Fr[fl + next] - Fr[fl]) + corr;
-          div[i] += corr * h2;
-          // the excursion out of [0, 1], max(-v, v - 1, 0), NaN if v is
-          const double e1 = -v < v - 1.0 ? v - 1.0 : -v;
-          const double excess = e1 < 0.0 ? 0.0 : e1;
-          worst[i] = (excess > worst[i] || excess != excess) ? excess : worst[i];
-          const bool small = excess > 0.0 && excess < roundoff;
-          const double kept = small ? (v < 0.0 ? 0.0 : 1.0) : v;
-          // kept - v is 0 unless clamped, NaN if v is not finite (then nothing is clamped)
-          const double dv = kept - v;
-          clp[i] += (dv == dv ? dv : 0.0) * h2;
-          chg[i] += (kept - old) * h2;
-          ar[i] = kept;
-        }
-      }
-      for (int i = 0; i < B; ++i) {
-        s.divergence += div[i];
-        s.change += chg[i];
-        s.clamped += clp[i];
-        if (worst[i] > s.worst_excess || worst[i] != worst[i]) s.worst_excess = worst[i];
-      }
-    } // the fraction's update
-    const auto& key = topo.key(b);
-    const bool low = !periodic && key.x[d] == 0,
-               high = !periodic && key.x[d] + 1 == topo.extent(key.level, d);
-    // the net outflow of a face field through the block's faces on the domain's sides
-    auto outflow = [&](const double* G) {
-      double out = 0.0;
-      for (int t = 0; t < B; ++t) {
-        // face 0 and face B of line t across direction d
-        const int f0 = d == 0 ? t * (B + 1) : t;
-        const int fB = d == 0 ? B + t * (B + 1) : t + B * B;
-        if (low) out -= dt * h * G[f0];
-        if (high) out += dt * h * G[fB];
-      }
-      return out;
-    };
-    s.boundary = outflow(F);
-    slots_[q] = s;
-    for (int m = 0; m < ntr; ++m) {
-      const auto& tr = tracers_[m];
-      VolumeBudget ts;
-      double* t = t_.cells(tr.t, b);
-      const double* tc = t_.cells(tr.start, b);
-      const double* TF = d == 0 ? t_.face_x(tr.flux, b) : t_.face_y(tr.flux, b);
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) {
-          const int c = i + j * static_cast<int>(P);
-          const int fl = i + j * row;
-          const double corr = tc[c] * k * (U[fl + next] - U[fl]);
-          const double old = t[c];
-          double v = old - k * (TF[fl + next] - TF[fl]) + corr;
-          ts.divergence += corr * h2;
-          // a cell the phase has left keeps no tracer: what round-off left there is
-          // clamped (and reported), or its concentration would be t over nothing
-          if ((tr.inverse ? 1.0 - a[c] : a[c]) <= 0.0 && v != 0.0) {
-            ts.clamped -= v * h2;
-            v = 0.0;
+            for (int i = 0; i < B; ++i) {
+              const int fl = i;
+              const double old = ar[i];
+              const double corr = ir[i] * k * (Ur[fl + next] - Ur[fl]);
+              const double v = old - k * (Fr[fl + next] - Fr[fl]) + corr;
+              div[i] += corr * h2;
+              // the excursion out of [0, 1], max(-v, v - 1, 0), NaN if v is
+              const double e1 = -v < v - 1.0 ? v - 1.0 : -v;
+              const double excess = e1 < 0.0 ? 0.0 : e1;
+              worst[i] = (excess > worst[i] || excess != excess) ? excess : worst[i];
+              const bool small = excess > 0.0 && excess < roundoff;
+              const double kept = small ? (v < 0.0 ? 0.0 : 1.0) : v;
+              // kept - v is 0 unless clamped, NaN if v is not finite (then nothing is clamped)
+              const double dv = kept - v;
+              clp[i] += (dv == dv ? dv : 0.0) * h2;
+              chg[i] += (kept - old) * h2;
+              ar[i] = kept;
+            }
           }
-          ts.change += (v - old) * h2;
-          t[c] = v;
+          for (int i = 0; i < B; ++i) {
+            s.divergence += div[i];
+            s.change += chg[i];
+            s.clamped += clp[i];
+            if (worst[i] > s.worst_excess || worst[i] != worst[i]) s.worst_excess = worst[i];
+          }
+        } // the fraction's update
+        const auto& key = topo.key(b);
+        const bool low = !periodic && key.x[d] == 0,
+                   high = !periodic && key.x[d] + 1 == topo.extent(key.level, d);
+        // the net outflow of a face field through the block's faces on the domain's sides
+        auto outflow = [&](const double* G) {
+          double out = 0.0;
+          for (int t = 0; t < B; ++t) {
+            // face 0 and face B of line t across direction d
+            const int f0 = d == 0 ? t * (B + 1) : t;
+            const int fB = d == 0 ? B + t * (B + 1) : t + B * B;
+            if (low) out -= dt * h * G[f0];
+            if (high) out += dt * h * G[fB];
+          }
+          return out;
+        };
+        s.boundary = outflow(F);
+        slots_[q] = s;
+        for (int m = 0; m < ntr; ++m) {
+          const auto& tr = tracers_[m];
+          VolumeBudget ts;
+          double* t = t_.cells(tr.t, b);
+          const double* tc = t_.cells(tr.start, b);
+          const double* TF = d == 0 ? t_.face_x(tr.flux, b) : t_.face_y(tr.flux, b);
+          for (int j = 0; j < B; ++j)
+            for (int i = 0; i < B; ++i) {
+              const int c = i + j * static_cast<int>(P);
+              const int fl = i + j * row;
+              const double corr = tc[c] * k * (U[fl + next] - U[fl]);
+              const double old = t[c];
+              double v = old - k * (TF[fl + next] - TF[fl]) + corr;
+              ts.divergence += corr * h2;
+              // a cell the phase has left keeps no tracer: what round-off left there is
+              // clamped (and reported), or its concentration would be t over nothing
+              if ((tr.inverse ? 1.0 - a[c] : a[c]) <= 0.0 && v != 0.0) {
+                ts.clamped -= v * h2;
+                v = 0.0;
+              }
+              ts.change += (v - old) * h2;
+              t[c] = v;
+            }
+          ts.boundary = outflow(TF);
+          tracer_slots_[static_cast<std::size_t>(q * ntr + m)] = ts;
         }
-      ts.boundary = outflow(TF);
-      tracer_slots_[static_cast<std::size_t>(q * ntr + m)] = ts;
-    }
-  }
+      });
   for (const auto& s : slots_) budget.add(s);
   for (std::int64_t q = 0; q < n; ++q)
     for (int m = 0; m < ntr; ++m) tracers_[m].step.add(tracer_slots_[static_cast<std::size_t>(q * ntr + m)]);

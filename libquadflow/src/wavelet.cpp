@@ -130,14 +130,13 @@ void wavelet_estimate(Tree& tree, std::span<const WaveletField> fields, std::vec
     prepare(tree, wf.field);
     const double tol = wf.tolerance;
     const Scalar f = wf.field;
-#pragma omp parallel for schedule(static) if (n > 16)
-    for (std::int32_t b = 0; b < n; ++b) {
+    for_each_owned_range(tree.topology(), 0, n, [&](std::int32_t b) {
       MaxSink s;
       block_details(tree, f, b, s);
       const double r = s.nan ? std::numeric_limits<double>::quiet_NaN() : s.max / tol;
       double& slot = per_block[static_cast<std::size_t>(b)];
       if (r > slot || r != r) slot = r; // a NaN stays
-    }
+    });
   }
 }
 

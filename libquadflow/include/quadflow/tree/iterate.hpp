@@ -1,12 +1,13 @@
 // Loops over a tree's cells, in a form the solvers run on several threads.
 //
 // Work is split by block: each thread owns whole blocks, so a kernel writing the cells of
-// its block never races. Reductions are deterministic: each block's partial result is
-// computed alone (in a fixed order inside the block) into its own slot, and the slots are
-// then combined by one thread in Z order, so a norm or a sum has the same bits for any
-// number of threads (restarts and regression tests rely on it).
+// its block never races, and a block has the same thread in every loop (owned.hpp). Reductions are
+// deterministic: each block's partial result is computed alone (in a fixed order inside the block) into its
+// own slot, and the slots are then combined by one thread in Z order, so a norm or a sum has the same bits
+// for any number of threads (restarts and regression tests rely on it).
 #pragma once
 
+#include "quadflow/tree/owned.hpp"
 #include "quadflow/tree/tree.hpp"
 
 #include <algorithm>
@@ -19,17 +20,13 @@ namespace qf {
 /// f(block) for every leaf block, in parallel.
 template <class F> void for_each_leaf(const Tree& tree, F&& f) {
   const auto leaves = tree.leaves();
-  const auto n = static_cast<std::int64_t>(leaves.size());
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t k = 0; k < n; ++k) f(leaves[k]);
+  for_each_owned_block(tree.topology(), leaves.data(), static_cast<std::int64_t>(leaves.size()), f);
 }
 
 /// f(block) for every block of tree level k, in parallel.
 template <class F> void for_each_level(const Tree& tree, int k, F&& f) {
   const auto& t = tree.topology();
-  const std::int32_t b0 = t.level_begin(k), b1 = t.level_begin(k + 1);
-#pragma omp parallel for schedule(static) if (b1 - b0 > 16)
-  for (std::int32_t b = b0; b < b1; ++b) f(b);
+  for_each_owned_range(t, t.level_begin(k), t.level_begin(k + 1), f);
 }
 
 /// f(block) for the leaves of the tree cut at level k (`leaves`: the cut's, in block order),
@@ -41,9 +38,7 @@ void for_each_cut_leaf(const Tree& tree, const std::vector<std::int32_t>& leaves
   const auto first = coarser ? leaves.begin()
                              : std::lower_bound(leaves.begin(), leaves.end(), tree.topology().level_begin(k));
   const std::int32_t* list = leaves.data() + (first - leaves.begin());
-  const auto n = static_cast<std::int64_t>(leaves.end() - first);
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t m = 0; m < n; ++m) f(list[m]);
+  for_each_owned_block(tree.topology(), list, static_cast<std::int64_t>(leaves.end() - first), f);
 }
 
 /// f(block, i, j) for every x-face of the leaf tiling, each once (tree.owned_faces): face i
@@ -74,8 +69,9 @@ template <class F> double sum_over_leaves(const Tree& tree, std::vector<double>&
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
   scratch.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t k = 0; k < n; ++k) scratch[k] = f(leaves[k]);
+  for_each_owned(
+      tree.topology(), n, [&](std::int64_t k) { return leaves[k]; },
+      [&](std::int64_t k) { scratch[k] = f(leaves[k]); });
   double s = 0.0;
   for (std::int64_t k = 0; k < n; ++k) s += scratch[k];
   return s;
@@ -86,8 +82,9 @@ template <class F> double max_over_leaves(const Tree& tree, std::vector<double>&
   const auto leaves = tree.leaves();
   const auto n = static_cast<std::int64_t>(leaves.size());
   scratch.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(static) if (n > 16)
-  for (std::int64_t k = 0; k < n; ++k) scratch[k] = f(leaves[k]);
+  for_each_owned(
+      tree.topology(), n, [&](std::int64_t k) { return leaves[k]; },
+      [&](std::int64_t k) { scratch[k] = f(leaves[k]); });
   double m = -INFINITY;
   for (std::int64_t k = 0; k < n; ++k) m = (std::isnan(scratch[k]) || scratch[k] > m) ? scratch[k] : m;
   return m;
