@@ -260,57 +260,79 @@ bool GalerkinMG::fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i
 // cells X = 2I - 1 .. 2I + 2 (those that exist: p's children and its refined neighbours'),
 // with the weights of P's column I over 4, folds at the sides included; each fine coupling
 // to a cell g is spread by P over g's bilinear coarse cells, which lie within two of I.
+// Each fine cell's row of A P is formed once and spread, with its restriction weights, onto
+// the (at most 2 x 2) coarse cells whose full weighting reads the cell. For any one coarse
+// coupling the contributions still arrive fine cell by fine cell in (Y, X) order, as in a
+// gather coarse cell by coarse cell, so the sums are the same to the bit.
 void GalerkinMG::galerkin(std::int32_t p) {
   const auto& topo = t_.topology();
   const int B = t_.block_size(), C = C_;
   const auto P = t_.stride();
   const Sides side = domain_sides(topo, p);
   double* out = coef_.data() + offset_[static_cast<std::size_t>(p)];
-  for (int J = 0; J < B; ++J)
-    for (int I = 0; I < B; ++I) {
-      double* acc = out + std::size_t(I + J * B) * C * C * 25;
-      for (int Y = 2 * J - 1; Y <= 2 * J + 2; ++Y)
-        for (int X = 2 * I - 1; X <= 2 * I + 2; ++X) {
-          std::int32_t q;
-          int i, j;
-          if (!fine_cell(p, X, Y, q, i, j)) continue;
-          const int R = radius(q), D = 2 * R + 1;
-          const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
-          // the coarse cells the row reaches (a bound): none folded, the product separates
-          const int x0 = ((X - R) >> 1) - 1, y0 = ((Y - R) >> 1) - 1;
-          const int W = R == 1 ? spread_width<1>() : spread_width<2>();
-          const bool folded =
-              (x0 < 0 && side.w) || (x0 + W > B && side.e) || (y0 < 0 && side.s) || (y0 + W > B && side.n);
-          for (int m = 0; m < C; ++m) {
-            const double wr =
-                restriction_weight(X, Y, I, J, B, P, side, t_.cells(fold_[static_cast<std::size_t>(m)], p));
-            if (wr == 0.0) continue;
-            for (int n = 0; n < C; ++n) {
-              const double* s = sf + (std::size_t(m) * C + n) * D * D;
-              double* a = acc + (std::size_t(m) * C + n) * 25;
-              if (!folded) {
-                double row[spread_width<2>() * spread_width<2>()];
-                R == 1 ? spread_row<1>(s, X, Y, x0, y0, row) : spread_row<2>(s, X, Y, x0, y0, row);
-                for (int r = 0; r < W; ++r)
-                  for (int c = 0; c < W; ++c) {
-                    const int dx = x0 + c - I, dy = y0 + r - J;
-                    if (dx >= -2 && dx <= 2 && dy >= -2 && dy <= 2)
-                      a[(dy + 2) * 5 + dx + 2] += wr * row[r * W + c];
-                  }
-                continue;
+  for (int Y = -1; Y <= 2 * B; ++Y)
+    for (int X = -1; X <= 2 * B; ++X) {
+      std::int32_t q;
+      int i, j;
+      if (!fine_cell(p, X, Y, q, i, j)) continue;
+      // the coarse cells (I, J) whose weighting reads (X, Y): 2 I - 1 <= X <= 2 I + 2
+      const int I0 = std::max(0, (X - 1) >> 1), I1 = std::min(B - 1, (X + 1) >> 1);
+      const int J0 = std::max(0, (Y - 1) >> 1), J1 = std::min(B - 1, (Y + 1) >> 1);
+      const int R = radius(q), D = 2 * R + 1;
+      const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
+      // the coarse cells the row reaches (a bound): none folded, the product separates
+      const int x0 = ((X - R) >> 1) - 1, y0 = ((Y - R) >> 1) - 1;
+      const int W = R == 1 ? spread_width<1>() : spread_width<2>();
+      const bool folded =
+          (x0 < 0 && side.w) || (x0 + W > B && side.e) || (y0 < 0 && side.s) || (y0 + W > B && side.n);
+      for (int m = 0; m < C; ++m) {
+        const double* fold_m = t_.cells(fold_[static_cast<std::size_t>(m)], p);
+        double wr[2][2];
+        bool any = false;
+        for (int J = J0; J <= J1; ++J)
+          for (int I = I0; I <= I1; ++I) {
+            wr[J - J0][I - I0] = restriction_weight(X, Y, I, J, B, P, side, fold_m);
+            any = any || wr[J - J0][I - I0] != 0.0;
+          }
+        if (!any) continue;
+        for (int n = 0; n < C; ++n) {
+          const double* s = sf + (std::size_t(m) * C + n) * D * D;
+          if (!folded) {
+            double row[spread_width<2>() * spread_width<2>()];
+            R == 1 ? spread_row<1>(s, X, Y, x0, y0, row) : spread_row<2>(s, X, Y, x0, y0, row);
+            for (int J = J0; J <= J1; ++J)
+              for (int I = I0; I <= I1; ++I) {
+                const double w = wr[J - J0][I - I0];
+                if (w == 0.0) continue;
+                double* a = out + (std::size_t(I + J * B) * C * C + std::size_t(m) * C + n) * 25;
+                // the row's entries within the coarse stencil's reach, |dx|, |dy| <= 2
+                const int c0 = std::max(0, I - 2 - x0), c1 = std::min(W - 1, I + 2 - x0);
+                const int r0 = std::max(0, J - 2 - y0), r1 = std::min(W - 1, J + 2 - y0);
+                for (int r = r0; r <= r1; ++r) {
+                  double* ar = a + (y0 + r - J + 2) * 5 + x0 - I + 2;
+                  const double* rr = row + r * W;
+                  for (int c = c0; c <= c1; ++c) ar[c] += w * rr[c];
+                }
               }
-              const double* fold = t_.cells(fold_[static_cast<std::size_t>(n)], p);
+            continue;
+          }
+          const double* fold = t_.cells(fold_[static_cast<std::size_t>(n)], p);
+          for (int J = J0; J <= J1; ++J)
+            for (int I = I0; I <= I1; ++I) {
+              const double w = wr[J - J0][I - I0];
+              if (w == 0.0) continue;
+              double* a = out + (std::size_t(I + J * B) * C * C + std::size_t(m) * C + n) * 25;
               for (int oy = -R; oy <= R; ++oy)
                 for (int ox = -R; ox <= R; ++ox) {
                   const double v = s[(oy + R) * D + ox + R];
                   if (v == 0.0) continue;
-                  bilinear_cells(X + ox, Y + oy, B, P, side, fold, [&](int Px, int Py, double w) {
-                    a[(Py - J + 2) * 5 + (Px - I + 2)] += wr * v * w;
+                  bilinear_cells(X + ox, Y + oy, B, P, side, fold, [&](int Px, int Py, double wb) {
+                    a[(Py - J + 2) * 5 + (Px - I + 2)] += w * v * wb;
                   });
                 }
             }
-          }
         }
+      }
     }
 }
 
