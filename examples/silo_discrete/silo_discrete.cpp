@@ -389,16 +389,18 @@ int main(int argc, char** argv) {
     const double rho_g_H = phi * s.H; // the bulk's hydrostatic pressure at the bottom
     {
       std::ofstream f(s.out + "/fields_t" + tag + ".csv");
-      f << "x,y,phi,u,v,p\n";
+      f << "x,y,phi,u,v,p,p_contact,p_kinetic\n";
       for (const CoarseCell& c : fine)
-        f << c.x << "," << c.y << "," << c.phi << "," << c.u << "," << c.v << "," << c.p() << "\n";
+        f << c.x << "," << c.y << "," << c.phi << "," << c.u << "," << c.v << "," << c.p() << ","
+          << c.p_contact() << "," << c.p_kinetic() << "\n";
       if (!f) return fail("cannot write into " + s.out);
     }
     {
       std::ofstream f(s.out + "/pressure7_t" + tag + ".csv");
-      f << "x,y,p,p_over_rho_g_H\n";
+      f << "x,y,p,p_over_rho_g_H,p_contact,p_kinetic\n";
       for (const CoarseCell& c : coarse)
-        f << c.x << "," << c.y << "," << c.p() << "," << c.p() / rho_g_H << "\n";
+        f << c.x << "," << c.y << "," << c.p() << "," << c.p() / rho_g_H << "," << c.p_contact() << ","
+          << c.p_kinetic() << "\n";
       if (!f) return fail("cannot write into " + s.out);
     }
     {

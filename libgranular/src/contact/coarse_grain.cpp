@@ -11,7 +11,8 @@ CoarseGrainer::CoarseGrainer(double x0, double y0, double cell, int nx, int ny, 
     : x0_(x0), y0_(y0), cell_(cell), nx_(std::max(nx, 1)), ny_(std::max(ny, 1)), x_lo_(x_lo), x_hi_(x_hi),
       y_lo_(y_lo) {
   const auto n = static_cast<std::size_t>(nx_) * ny_;
-  for (auto* v : {&mass_, &mvx_, &mvy_, &area_, &sxx_, &syy_, &sxy_}) v->assign(n, 0.0);
+  for (auto* v : {&mass_, &mvx_, &mvy_, &mvxx_, &mvyy_, &mvxy_, &area_, &sxx_, &syy_, &sxy_})
+    v->assign(n, 0.0);
 }
 
 long CoarseGrainer::index(double x, double y) const {
@@ -29,7 +30,9 @@ void CoarseGrainer::add(const System& s) {
     const long c = index(d.x[k], d.y[k]);
     if (c < 0) continue;
     const auto u = static_cast<std::size_t>(c);
-    mass_[u] += d.m[k], mvx_[u] += d.m[k] * d.vx[k], mvy_[u] += d.m[k] * d.vy[k];
+    const double m = d.m[k], vx = d.vx[k], vy = d.vy[k];
+    mass_[u] += m, mvx_[u] += m * vx, mvy_[u] += m * vy;
+    mvxx_[u] += m * vx * vx, mvyy_[u] += m * vy * vy, mvxy_[u] += m * vx * vy;
     area_[u] += pi * d.r[k] * d.r[k];
   }
   const double inv_h = 1.0 / s.params().dt;
@@ -65,7 +68,14 @@ std::vector<CoarseCell> CoarseGrainer::cells() const {
         c.phi = area_[u] / (S * area);
         c.sxx = sxx_[u] / (S * area), c.syy = syy_[u] / (S * area), c.sxy = sxy_[u] / (S * area);
       }
-      if (mass_[u] > 0.0) c.u = mvx_[u] / mass_[u], c.v = mvy_[u] / mass_[u];
+      if (mass_[u] > 0.0) {
+        c.u = mvx_[u] / mass_[u], c.v = mvy_[u] / mass_[u];
+        if (area > 0.0) {
+          const double M = mass_[u], SA = S * area;
+          c.kxx = (mvxx_[u] - M * c.u * c.u) / SA, c.kyy = (mvyy_[u] - M * c.v * c.v) / SA;
+          c.kxy = (mvxy_[u] - M * c.u * c.v) / SA;
+        }
+      }
       out.push_back(c);
     }
   return out;

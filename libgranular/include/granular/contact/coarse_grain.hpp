@@ -5,13 +5,21 @@
 // the samples s = 1 .. S:
 //   solid fraction   phi = sum_s sum_{centres in the square} pi r^2 / (S A)
 //   velocity         u = sum m v / sum m over the same grains and samples
-//   stress           sigma = sum_s sum_{contacts} f (x) l / (S A), compression positive,
+//   contact stress   sigma_c = sum_s sum_{contacts} f (x) l / (S A), compression positive,
 //                    with f = P / h the contact force on body j (P its impulse over the
 //                    last step, contact/solver.hpp), l the branch vector x_j - x_i
 //                    (r_i n for a wall: the grain's half), each contact counted in the
-//                    square of its contact point x_i + r_i n (Love-Weber; the kinetic
-//                    part sum m v'v' / A is left out: dense flow, contact stress dominates)
-//   pressure         p = (sigma_xx + sigma_yy) / 2, in rho_grain g d (mass = area)
+//                    square of its contact point x_i + r_i n (Love-Weber)
+//   kinetic stress   sigma_k = sum_s sum_{centres} m v' (x) v' / (S A), v' = v - u the
+//                    velocity about the square's mean over the samples (the momentum the
+//                    grains carry across the square's faces on top of the mean flow's,
+//                    which the continuum's u u stands for); computed as
+//                    (sum m v (x) v - (sum m) u (x) u) / (S A)
+//   pressure         p = (sigma_xx + sigma_yy) / 2 of sigma_c + sigma_k, in rho_grain g d
+//                    (mass = area); p_contact and p_kinetic its two parts
+// The kinetic part counts every velocity difference within a square and a time window,
+// the mean flow's change across the square and over the window included: it is the
+// fluctuation about the averages as sampled, as in any coarse graining of that width.
 // Squares with no grain sampled have u = v = 0 and phi = 0.
 #pragma once
 
@@ -29,7 +37,10 @@ struct CoarseCell {
   double phi;           ///< solid fraction
   double u, v;          ///< mass-averaged velocity
   double sxx, syy, sxy; ///< contact stress (compression positive)
-  double p() const { return 0.5 * (sxx + syy); }
+  double kxx, kyy, kxy; ///< kinetic stress (compression positive)
+  double p_contact() const { return 0.5 * (sxx + syy); }
+  double p_kinetic() const { return 0.5 * (kxx + kyy); }
+  double p() const { return p_contact() + p_kinetic(); }
 };
 
 /// Squares of side `cell` from (x0, y0), nx by ny, clipped to [x_lo, x_hi] x [y_lo, oo).
@@ -55,7 +66,7 @@ private:
   int nx_, ny_;
   double x_lo_, x_hi_, y_lo_;
   int samples_ = 0;
-  std::vector<double> mass_, mvx_, mvy_, area_, sxx_, syy_, sxy_;
+  std::vector<double> mass_, mvx_, mvy_, mvxx_, mvyy_, mvxy_, area_, sxx_, syy_, sxy_;
 };
 
 /// A field of `cells` (row by row, nx across) at (x, y): bilinear between square centres,
