@@ -175,12 +175,14 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
     const int D = 2 * radius(b) + 1;
     size += std::int64_t(B) * B * C * C * D * D;
   }
-  coef_.assign(static_cast<std::size_t>(size), 0.0);
+  // each block clears its own stencils where it writes them, on its thread
+  coef_.resize(static_cast<std::size_t>(size));
   // the leaves' own, then the Galerkin products from the finest level down
   const auto leaves = t_.leaves();
   const auto nleaves = static_cast<std::int64_t>(leaves.size());
   for_each_owned_block(topo, leaves.data(), nleaves, [&](std::int32_t b) {
     double* st = coef_.data() + offset_[static_cast<std::size_t>(b)];
+    std::fill(st, st + std::size_t(B) * B * C * C * 9, 0.0);
     leaf_stencil(b, st);
     fold_boundaries(b, st);
   });
@@ -270,6 +272,7 @@ void GalerkinMG::galerkin(std::int32_t p) {
   const auto P = t_.stride();
   const Sides side = domain_sides(topo, p);
   double* out = coef_.data() + offset_[static_cast<std::size_t>(p)];
+  std::fill(out, out + std::size_t(B) * B * C * C * 25, 0.0);
   for (int Y = -1; Y <= 2 * B; ++Y)
     for (int X = -1; X <= 2 * B; ++X) {
       std::int32_t q;
