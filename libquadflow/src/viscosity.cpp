@@ -132,20 +132,20 @@ inline void y_equation(const double* u, const double* v, const Coefficients& k, 
 /// on the chain from one cell to the next (1.75 times slower, measured in the silo). The same
 /// sweep, in the same order: the weights are those of x_equation and y_equation (the terms
 /// in u_c of the x-equation and v_c of the y-equation cancel, and are left out).
-inline void relax_row(double* u, double* v, const double* ru, const double* rv, const double* lam,
-                      const Coefficients& k, int j, std::ptrdiff_t P, double h2) {
+inline void relax_row(double* u, double* v, const double* ru, const double* rv, const double* inv_dx,
+                      const double* inv_dy, const Coefficients& k, int j, std::ptrdiff_t P, double h2) {
   constexpr int most = 64; // Tree's largest block side
   const int B = k.B;
-  double Kx[most], ax_u[most], ax_v[most], ix[most], Ky[most], ay_c[most], ay_u[most], ay_v[most], iy[most];
+  double Kx[most], ax_u[most], ax_v[most], Ky[most], ay_c[most], ay_u[most], ay_v[most];
   const int row = j * static_cast<int>(P);
+  const double* ix = inv_dx + row;
+  const double* iy = inv_dy + row;
   const double* V = k.vertex;
   for (int i = 0; i < B; ++i) {
     const int c = i + row, S = static_cast<int>(P);
     const double ew = k.fx[i + j * (B + 1)], ee = k.fx[i + 1 + j * (B + 1)];
     const double es = k.fy[i + j * B], en = k.fy[i + (j + 1) * B];
     const double el = V[c], er = V[c + 1], tl = V[c + S], tr = V[c + 1 + S];
-    const double shear_diag = 0.25 * (el + er + tl + tr);
-    const double shift = lam ? lam[c] * h2 : 0.0;
     // the strains at the lower-left, lower-right, upper-left and upper-right vertices
     // without u_c, u_w and v_w; with v_c for the x-equation (added below), without for the y
     const double s0 = -u[c - S] - u[c - 1 - S] + v[c - S] - v[c - 1 - S];
@@ -157,12 +157,10 @@ inline void relax_row(double* u, double* v, const double* ru, const double* rv, 
             h2 * ru[c];
     ax_u[i] = ew - 0.25 * (tl + el);
     ax_v[i] = 0.25 * (el - tl);
-    ix[i] = 1.0 / (ee + ew + shear_diag - shift);
     Ky[i] = en * v[c + S] + es * v[c - S] + 0.25 * (er * s1 + tr * s3 - el * s0 - tl * s2) - h2 * rv[c];
     ay_c[i] = 0.25 * (er - tr - el + tl);
     ay_u[i] = 0.25 * (tl - el);
     ay_v[i] = 0.25 * (el + tl);
-    iy[i] = 1.0 / (en + es + shear_diag - shift);
   }
   double uw = u[row - 1], vw = v[row - 1];
   for (int i = 0; i < B; ++i) {
@@ -206,6 +204,7 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda, 
   flux_v_ = t_.add_face_vector(t_.unused_name(base + ".vflux_v"));
   face_eta_ = t_.add_face_vector(t_.unused_name(base + ".veta_faces"));
   vertex_eta_ = t_.add_scalar(t_.unused_name(base + ".veta_vertices"));
+  inverse_diagonal_ = t_.add_vector(t_.unused_name(base + ".vinverse_diagonal"));
   t_.copy_bc(e_.x, u_.x, true);
   t_.copy_bc(e_.y, u_.y, true);
   t_.copy_bc(probe_.x, u_.x, true);
@@ -235,7 +234,8 @@ void Viscosity::refresh(bool keep_preconditioner) {
 }
 
 // 2 eta on every face and eta at every vertex, of every block, once: the relaxation reads
-// them instead of forming harmonic means (divisions) in every sweep. Each block's ring of
+// them instead of forming harmonic means (divisions) in every sweep; and the inverses of the
+// two equations' diagonals (h^2 times), for the same reason. Each block's ring of
 // eta is the tree's, level by level (same-level neighbours, restrictions of refined ones,
 // the injected parent where the neighbour is coarser), the same for every grid the block
 // belongs to. Leaf blocks take the caller's stress viscosities instead, where given.
@@ -245,6 +245,25 @@ void Viscosity::compute_coefficients() {
   const auto& topo = t_.topology();
   const bool given = given_.given();
   const bool solid = solid_.id >= 0;
+  const bool helmholtz = lambda_.id >= 0;
+  // 1 / diag of x_equation and y_equation, with lambda h^2 taken off
+  const auto inverse_diagonals = [&](std::int32_t b) {
+    const double* fx = t_.face_x(face_eta_, b);
+    const double* fy = t_.face_y(face_eta_, b);
+    const double* V = t_.cells(vertex_eta_, b);
+    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    double* ix = t_.cells(inverse_diagonal_.x, b);
+    double* iy = t_.cells(inverse_diagonal_.y, b);
+    const double h2 = t_.h(b) * t_.h(b);
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i) {
+        const int c = i + j * static_cast<int>(P);
+        const double shear_diag = 0.25 * (V[c] + V[c + 1] + V[c + P] + V[c + 1 + P]);
+        const double shift = lam ? lam[c] * h2 : 0.0;
+        ix[c] = 1.0 / (fx[i + 1 + j * (B + 1)] + fx[i + j * (B + 1)] + shear_diag - shift);
+        iy[c] = 1.0 / (fy[i + (j + 1) * B] + fy[i + j * B] + shear_diag - shift);
+      }
+  };
   for (int k = 0; k <= topo.depth(); ++k) {
     t_.fill_ghosts_level(eta_, k, stencil_halo);
     if (solid) t_.fill_ghosts_level(solid_, k, stencil_halo);
@@ -266,6 +285,7 @@ void Viscosity::compute_coefficients() {
         for (int j = 0; j <= B; ++j)
           for (int i = 0; i <= B; ++i) V[i + j * P] = gv[i + j * P];
         no_slip();
+        inverse_diagonals(b);
         return;
       }
       const double* e = t_.cells(eta_, b);
@@ -279,6 +299,7 @@ void Viscosity::compute_coefficients() {
           V[c] = vertex_eta(e, c, P);
         }
       no_slip();
+      inverse_diagonals(b);
     });
   }
 }
@@ -344,10 +365,9 @@ void Viscosity::restrict_residual() {
 void Viscosity::relax(int k, bool coarser) {
   const int B = t_.block_size();
   const auto P = t_.stride();
-  const bool helmholtz = lambda_.id >= 0;
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
-  // on the equations here (their stencils are the same operator, read from 3 coefficients
+  // on the equations here (their stencils are the same operator, read from 5 coefficients
   // per cell instead of 36)
   if (galerkin_mode_) {
     galerkin_->relax_cut(k, true);
@@ -361,10 +381,11 @@ void Viscosity::relax(int k, bool coarser) {
     double* v = t_.cells(e_.y, b);
     const double* ru = t_.cells(r_.x, b);
     const double* rv = t_.cells(r_.y, b);
-    const double* lam = helmholtz ? t_.cells(lambda_, b) : nullptr;
+    const double* inv_dx = t_.cells(inverse_diagonal_.x, b);
+    const double* inv_dy = t_.cells(inverse_diagonal_.y, b);
     const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    for (int j = 0; j < B; ++j) relax_row(u, v, ru, rv, lam, coef, j, P, h2);
+    for (int j = 0; j < B; ++j) relax_row(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
   });
 }
 

@@ -129,6 +129,7 @@ private:
   Scalar eta_given_, eta_, lambda_; // eta as given, and our copy (injected across jumps)
   FaceVector face_eta_;             // 2 eta on the faces of every block
   Scalar vertex_eta_;               // eta at the cells' lower-left vertices, every block
+  Vector inverse_diagonal_;         // 1 / the two equations' diagonals (times h^2), every block
   StressPoints given_;              // the caller's face and vertex viscosities, if any
   Scalar solid_;                    // an immobile solid's cells (1), if any
   std::unique_ptr<CoarseSolver> coarse_;
