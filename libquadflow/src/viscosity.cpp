@@ -205,6 +205,8 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda, 
   face_eta_ = t_.add_face_vector(t_.unused_name(base + ".veta_faces"));
   vertex_eta_ = t_.add_scalar(t_.unused_name(base + ".veta_vertices"));
   inverse_diagonal_ = t_.add_vector(t_.unused_name(base + ".vinverse_diagonal"));
+  t_.set_transient(inverse_diagonal_.x); // formed again at every refresh
+  t_.set_transient(inverse_diagonal_.y);
   t_.copy_bc(e_.x, u_.x, true);
   t_.copy_bc(e_.y, u_.y, true);
   t_.copy_bc(probe_.x, u_.x, true);

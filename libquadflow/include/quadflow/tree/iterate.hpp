@@ -1,10 +1,11 @@
 // Loops over a tree's cells, in a form the solvers run on several threads.
 //
 // Work is split by block: each thread owns whole blocks, so a kernel writing the cells of
-// its block never races, and a block has the same thread in every loop (owned.hpp). Reductions are
-// deterministic: each block's partial result is computed alone (in a fixed order inside the block) into its
-// own slot, and the slots are then combined by one thread in Z order, so a norm or a sum has the same bits
-// for any number of threads (restarts and regression tests rely on it).
+// its block never races, and a block has the same thread in every loop (owned.hpp).
+// Reductions are deterministic: each block's partial result is computed alone (in a fixed
+// order inside the block) into its own slot, and the slots are then combined by one thread
+// in Z order, so a norm or a sum has the same bits for any number of threads (restarts and
+// regression tests rely on it).
 #pragma once
 
 #include "quadflow/tree/owned.hpp"
