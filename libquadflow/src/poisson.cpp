@@ -349,7 +349,8 @@ void Poisson::relax(int k, bool coarser) {
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the 5-point formula here
-  if (galerkin_mode_)
+  // (a cut without refined blocks, the finest, needs only the leaves' ring)
+  if (galerkin_mode_ && !galerkin_->refined_of_cut(k).empty())
     galerkin_->relax_cut(k, true);
   else
     t_.fill_ghosts(e_, plan, five_point);

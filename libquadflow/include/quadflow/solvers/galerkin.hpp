@@ -74,6 +74,10 @@ public:
   const std::vector<std::int32_t>& leaves_of_cut(int k) const {
     return cut_leaves_[static_cast<std::size_t>(k)];
   }
+  /// the refined blocks of the cut at level k (its level-k blocks that are not leaves)
+  const std::vector<std::int32_t>& refined_of_cut(int k) const {
+    return cut_refined_[static_cast<std::size_t>(k)];
+  }
 
   /// out = A_k in on the blocks of level k (with in's ghosts filled for the level), the
   /// level's stencils: for tests that compare them with the problem's own operator.
