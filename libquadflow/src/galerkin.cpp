@@ -258,14 +258,13 @@ bool GalerkinMG::fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i
 }
 
 // The Galerkin stencils of refined block p (tree level k) from the level-(k + 1) stencils:
-// A_p = R A P with P bilinear and R = P^T / 4, row by row. Row I of R gathers the fine
-// cells X = 2I - 1 .. 2I + 2 (those that exist: p's children and its refined neighbours'),
-// with the weights of P's column I over 4, folds at the sides included; each fine coupling
-// to a cell g is spread by P over g's bilinear coarse cells, which lie within two of I.
-// Each fine cell's row of A P is formed once and spread, with its restriction weights, onto
-// the (at most 2 x 2) coarse cells whose full weighting reads the cell. For any one coarse
-// coupling the contributions still arrive fine cell by fine cell in (Y, X) order, as in a
-// gather coarse cell by coarse cell, so the sums are the same to the bit.
+// A_p = R A P with P bilinear and R = P^T / 4. Row I of R reads the fine cells X = 2I - 1
+// .. 2I + 2 (those that exist: p's children and its refined neighbours') with the weights
+// of P's column I over 4, folds at the sides included. So each fine cell's row of A P (each
+// fine coupling to a cell g spread by P over g's bilinear coarse cells, within two of I) is
+// formed once and added, with its restriction weights, to the (at most 2 x 2) coarse cells
+// whose rows read the cell. For any one coarse coupling the contributions arrive fine cell
+// by fine cell in (Y, X) order, as in a gather coarse cell by coarse cell.
 void GalerkinMG::galerkin(std::int32_t p) {
   const auto& topo = t_.topology();
   const int B = t_.block_size(), C = C_;
@@ -345,10 +344,13 @@ void GalerkinMG::relax(int k, bool reverse) {
   relax_blocks(nullptr, topo.level_begin(k), topo.level_begin(k + 1) - topo.level_begin(k), reverse);
 }
 
-void GalerkinMG::relax_cut(int k, bool refined_only) {
+void GalerkinMG::relax_cut(int k, bool refined_only, Halo leaves_halo) {
   const auto& plan = t_.cut_plan(k);
-  for (const auto f : e_) t_.fill_ghosts(f, plan, Halo{2, true});
   const auto& blocks = refined_only ? cut_refined_[static_cast<std::size_t>(k)] : plan.leaves;
+  // the stencils here reach two cells; a cut with no refined block to relax (the finest)
+  // needs only the ring the caller's leaves read
+  const Halo halo = refined_only && blocks.empty() ? leaves_halo : Halo{2, true};
+  for (const auto f : e_) t_.fill_ghosts(f, plan, halo);
   relax_blocks(blocks.data(), 0, static_cast<std::int64_t>(blocks.size()), false);
 }
 

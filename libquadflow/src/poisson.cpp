@@ -349,9 +349,8 @@ void Poisson::relax(int k, bool coarser) {
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the 5-point formula here
-  // (a cut without refined blocks, the finest, needs only the leaves' ring)
-  if (galerkin_mode_ && !galerkin_->refined_of_cut(k).empty())
-    galerkin_->relax_cut(k, true);
+  if (galerkin_mode_)
+    galerkin_->relax_cut(k, true, five_point);
   else
     t_.fill_ghosts(e_, plan, five_point);
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;

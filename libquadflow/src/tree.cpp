@@ -364,14 +364,12 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
     }
     return true;
   };
+  // the west and east rings' rows (the corners belong to them unless south or north is a side)
+  const int j0 = s ? 0 : -corner, j1 = n ? B_ : B_ + corner;
+  // the ring's column beyond the side at distance k is first + k * out, its mirror first - (k - 1) * out
+  if (w && constant_side(0, a + j0 * P_, P_, -1, j1 - j0)) w = false;
+  if (e && constant_side(1, a + j0 * P_ + B_ - 1, P_, 1, j1 - j0)) e = false;
   if (w || e) {
-    const int j0 = s ? 0 : -corner, j1 = n ? B_ : B_ + corner;
-    // the ring's column beyond the side at distance k is first + k * out, its mirror first - (k - 1) * out
-    if (w && constant_side(0, a + j0 * P_, P_, -1, j1 - j0)) w = false;
-    if (e && constant_side(1, a + j0 * P_ + B_ - 1, P_, 1, j1 - j0)) e = false;
-  }
-  if (w || e) {
-    const int j0 = s ? 0 : -corner, j1 = n ? B_ : B_ + corner;
     for (int j = j0; j < j1; ++j) {
       const double yc = y(b, j), t0 = yc - 0.5 * hb, t1 = yc + 0.5 * hb;
       double* row = a + j * P_;

@@ -371,9 +371,8 @@ void Viscosity::relax(int k, bool coarser) {
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the equations here (their stencils are the same operator, read from 5 coefficients
   // per cell instead of 36)
-  // (a cut without refined blocks, the finest, needs only the leaves' ring, one deep)
-  if (galerkin_mode_ && !galerkin_->refined_of_cut(k).empty()) {
-    galerkin_->relax_cut(k, true);
+  if (galerkin_mode_) {
+    galerkin_->relax_cut(k, true, stencil_halo);
   } else {
     t_.fill_ghosts(e_.x, plan, stencil_halo);
     t_.fill_ghosts(e_.y, plan, stencil_halo);

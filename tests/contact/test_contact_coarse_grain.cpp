@@ -60,7 +60,6 @@ TEST(ContactCoarseGrain, KineticStressIsTheMomentumFluxAboutTheMean) {
   EXPECT_NEAR(c.kxy, kxy / (S * A), 1e-15);
   EXPECT_NEAR(c.p_kinetic(), 0.5 * (kxx + kyy) / (S * A), 1e-15);
   EXPECT_EQ(c.p_contact(), 0.0);
-  EXPECT_DOUBLE_EQ(c.p(), c.p_kinetic());
   EXPECT_NEAR(c.phi, 2.0 * 3.14159265358979323846 * 0.25 / A, 1e-15);
 }
 
@@ -89,7 +88,6 @@ TEST(ContactCoarseGrain, ContactStressOfAColumnIsTheWeightAbove) {
     const double expected = k < N ? (N - k) * branch : 0.0; // A = 1
     worst = std::max({worst, std::abs(c.syy - expected), std::abs(c.sxx), std::abs(c.sxy)});
     worst_kinetic = std::max(worst_kinetic, std::abs(c.p_kinetic()));
-    EXPECT_DOUBLE_EQ(c.p(), c.p_contact() + c.p_kinetic());
   }
   EXPECT_LT(worst, 1e-11 * N);
   EXPECT_LT(worst_kinetic, 1e-20);

@@ -66,17 +66,13 @@ public:
   /// The sawtooth's verbs on the same stencils (solvers/multigrid.hpp): one relaxation of
   /// the tree cut at level k (its level-k blocks and the coarser leaves, relaxed together
   /// with the cut's ghosts; only its refined blocks with `refined_only`, the caller relaxing
-  /// the leaves on its own formula with the ghosts filled here), and the exact solve of
-  /// level 0 (f into e).
-  void relax_cut(int k, bool refined_only = false);
+  /// the leaves on its own formula with the ghosts filled here, at least `leaves_halo`
+  /// deep), and the exact solve of level 0 (f into e).
+  void relax_cut(int k, bool refined_only = false, Halo leaves_halo = Halo{2, true});
   void solve_level0();
   /// the leaf blocks of the cut at level k
   const std::vector<std::int32_t>& leaves_of_cut(int k) const {
     return cut_leaves_[static_cast<std::size_t>(k)];
-  }
-  /// the refined blocks of the cut at level k (its level-k blocks that are not leaves)
-  const std::vector<std::int32_t>& refined_of_cut(int k) const {
-    return cut_refined_[static_cast<std::size_t>(k)];
   }
 
   /// out = A_k in on the blocks of level k (with in's ghosts filled for the level), the
