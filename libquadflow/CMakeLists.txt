@@ -16,6 +16,7 @@ add_library(quadflow
   src/wavelet.cpp
   src/aligned.cpp
   src/coarse.cpp
+  src/level0_lu.cpp
   src/tree.cpp
   src/version.cpp
 )

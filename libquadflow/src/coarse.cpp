@@ -2,16 +2,15 @@
 // solvers/coarse.hpp.
 #include "quadflow/solvers/coarse.hpp"
 
-#include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
+#include "quadflow/solvers/level0_lu.hpp"
 
 #include <stdexcept>
 
 namespace qf {
 
 struct CoarseSolver::Factor {
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-  Eigen::VectorXd rhs, x;
+  LevelZeroLU lu;
+  std::vector<double> x;
 };
 
 std::ptrdiff_t CoarseSolver::index(std::int32_t b, int i, int j, std::size_t m) const {
@@ -33,7 +32,7 @@ CoarseSolver::CoarseSolver(Tree& tree, const std::vector<Scalar>& probe, const s
   const auto colour = [&](std::ptrdiff_t gi, std::ptrdiff_t gj) { return int(gi % cx) + cx * int(gj % cy); };
   const std::int32_t nroot = topo.level_begin(1);
   const auto cells = std::ptrdiff_t(components_) * nx_ * ny_;
-  std::vector<Eigen::Triplet<double>> entries;
+  std::vector<LevelZeroLU::Entry> entries;
   for (std::size_t m = 0; m < components_; ++m)
     for (int q = 0; q < cx * cy; ++q) {
       for (std::int32_t b = 0; b < nroot; ++b)
@@ -61,7 +60,7 @@ CoarseSolver::CoarseSolver(Tree& tree, const std::vector<Scalar>& probe, const s
                     std::ptrdiff_t(components_) * (ni + nj * nx_) + std::ptrdiff_t(m);
                 for (std::size_t r = 0; r < components_; ++r) {
                   const double value = t_.at(image[r], b, i, j);
-                  if (value != 0.0) entries.emplace_back(index(b, i, j, r), column, value);
+                  if (value != 0.0) entries.push_back({index(b, i, j, r), column, value});
                 }
               }
           }
@@ -69,15 +68,12 @@ CoarseSolver::CoarseSolver(Tree& tree, const std::vector<Scalar>& probe, const s
   const std::ptrdiff_t size = bordered ? cells + 1 : cells;
   if (bordered)
     for (std::ptrdiff_t k = 0; k < cells; ++k) {
-      entries.emplace_back(k, cells, 1.0);
-      entries.emplace_back(cells, k, 1.0);
+      entries.push_back({k, cells, 1.0});
+      entries.push_back({cells, k, 1.0});
     }
-  Eigen::SparseMatrix<double> matrix(size, size);
-  matrix.setFromTriplets(entries.begin(), entries.end());
-  factor_->lu.compute(matrix);
-  if (factor_->lu.info() != Eigen::Success)
+  if (!factor_->lu.factorize(size, entries))
     throw std::runtime_error("the coarsest-level operator could not be factorised (a singular problem?)");
-  factor_->rhs = Eigen::VectorXd::Zero(size);
+  factor_->x.assign(std::size_t(size), 0.0);
 }
 
 CoarseSolver::~CoarseSolver() = default;
@@ -85,16 +81,18 @@ CoarseSolver::~CoarseSolver() = default;
 void CoarseSolver::solve(const std::vector<Scalar>& rhs, const std::vector<Scalar>& out) {
   const int B = t_.block_size();
   const std::int32_t nroot = t_.topology().level_begin(1);
+  std::fill(factor_->x.begin(), factor_->x.end(), 0.0); // (the bordered row's right-hand side)
   for (std::int32_t b = 0; b < nroot; ++b)
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i)
         for (std::size_t m = 0; m < components_; ++m)
-          factor_->rhs[index(b, i, j, m)] = t_.at(rhs[m], b, i, j);
-  factor_->x = factor_->lu.solve(factor_->rhs);
+          factor_->x[std::size_t(index(b, i, j, m))] = t_.at(rhs[m], b, i, j);
+  factor_->lu.solve(factor_->x.data());
   for (std::int32_t b = 0; b < nroot; ++b)
     for (int j = 0; j < B; ++j)
       for (int i = 0; i < B; ++i)
-        for (std::size_t m = 0; m < components_; ++m) t_.at(out[m], b, i, j) = factor_->x[index(b, i, j, m)];
+        for (std::size_t m = 0; m < components_; ++m)
+          t_.at(out[m], b, i, j) = factor_->x[std::size_t(index(b, i, j, m))];
 }
 
 } // namespace qf

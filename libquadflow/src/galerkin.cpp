@@ -4,8 +4,7 @@
 
 #include "quadflow/tree/owned.hpp"
 
-#include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
+#include "quadflow/solvers/level0_lu.hpp"
 
 #include <algorithm>
 #include <stdexcept>
@@ -94,12 +93,9 @@ inline double restriction_weight(int X, int Y, int I, int J, int B, std::ptrdiff
 } // namespace
 
 struct GalerkinMG::Coarse {
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-  /// the sparsity pattern lu was analysed for: a build whose matrix has the same pattern
-  /// (the root blocks never change; only the values do, with eta) factorises it again
-  /// without the symbolic analysis, which gives the bits a full compute() would
-  std::vector<int> outer, inner;
-  Eigen::VectorXd rhs, x;
+  LevelZeroLU lu;
+  std::vector<double> x;
+  std::vector<std::int64_t> index; // of root block b's cell (i, j), component m: ((b B + j) B + i) C + m
   std::int64_t nx = 0, ny = 0;
 };
 
@@ -196,8 +192,15 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
   coarse_->nx = std::int64_t(dom.nx) * B;
   coarse_->ny = std::int64_t(dom.ny) * B;
   const auto nx = coarse_->nx, ny = coarse_->ny;
-  std::vector<Eigen::Triplet<double>> entries;
-  for (std::int32_t b = 0; b < topo.level_begin(1); ++b) {
+  const std::int32_t roots = topo.level_begin(1);
+  coarse_->index.resize(std::size_t(roots) * B * B * C);
+  for (std::int32_t b = 0; b < roots; ++b)
+    for (int j = 0; j < B; ++j)
+      for (int i = 0; i < B; ++i)
+        for (int m = 0; m < C; ++m)
+          coarse_->index[((std::size_t(b) * B + j) * B + i) * C + m] = level0_index(b, i, j, m);
+  std::vector<LevelZeroLU::Entry> entries;
+  for (std::int32_t b = 0; b < roots; ++b) {
     const auto& key = topo.key(b);
     const int R = radius(b), D = 2 * R + 1;
     const double* st = stencil(b);
@@ -216,32 +219,14 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
                 if (dom.periodic_y) y = (y + ny) % ny;
                 if (x < 0 || x >= nx || y < 0 || y >= ny)
                   throw std::logic_error("GalerkinMG: a level-0 coupling beyond a side was not folded");
-                entries.emplace_back(level0_index(b, i, j, m),
-                                     static_cast<Eigen::Index>((x + y * nx) * C + n), a);
+                entries.push_back({level0_index(b, i, j, m), (x + y * nx) * C + n, a});
               }
       }
   }
-  const auto n = static_cast<Eigen::Index>(nx * ny * C);
-  Eigen::SparseMatrix<double> A(n, n);
-  A.setFromTriplets(entries.begin(), entries.end());
-  A.makeCompressed();
-  auto& c = *coarse_;
-  const int* outer = A.outerIndexPtr();
-  const int* inner = A.innerIndexPtr();
-  const auto n_outer = static_cast<std::size_t>(A.outerSize()) + 1,
-             n_inner = static_cast<std::size_t>(A.nonZeros());
-  if (c.outer.size() != n_outer || c.inner.size() != n_inner ||
-      !std::equal(c.outer.begin(), c.outer.end(), outer) ||
-      !std::equal(c.inner.begin(), c.inner.end(), inner)) {
-    c.lu.analyzePattern(A);
-    c.outer.assign(outer, outer + n_outer);
-    c.inner.assign(inner, inner + n_inner);
-  }
-  c.lu.factorize(A);
-  if (coarse_->lu.info() != Eigen::Success)
+  const std::int64_t n = nx * ny * C;
+  if (!coarse_->lu.factorize(n, entries))
     throw std::runtime_error("GalerkinMG: the level-0 operator is singular");
-  coarse_->rhs.resize(n);
-  coarse_->x.resize(n);
+  coarse_->x.resize(std::size_t(n));
 }
 
 bool GalerkinMG::fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i, int& j) const {
@@ -526,18 +511,21 @@ void GalerkinMG::solve_level0() {
   const auto P = t_.stride();
   auto& cs = *coarse_;
   const std::int32_t roots = t_.topology().level_begin(1);
+  const std::size_t C = std::size_t(C_);
   for (std::int32_t b = 0; b < roots; ++b)
-    for (int m = 0; m < C_; ++m) {
-      const double* f = t_.cells(f_[static_cast<std::size_t>(m)], b);
+    for (std::size_t m = 0; m < C; ++m) {
+      const double* f = t_.cells(f_[m], b);
+      const std::int64_t* at = cs.index.data() + std::size_t(b) * B * B * C + m;
       for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) cs.rhs[level0_index(b, i, j, m)] = f[i + j * P];
+        for (int i = 0; i < B; ++i) cs.x[std::size_t(at[(j * B + i) * C])] = f[i + j * P];
     }
-  cs.x = cs.lu.solve(cs.rhs);
+  cs.lu.solve(cs.x.data());
   for (std::int32_t b = 0; b < roots; ++b)
-    for (int m = 0; m < C_; ++m) {
-      double* e = t_.cells(e_[static_cast<std::size_t>(m)], b);
+    for (std::size_t m = 0; m < C; ++m) {
+      double* e = t_.cells(e_[m], b);
+      const std::int64_t* at = cs.index.data() + std::size_t(b) * B * B * C + m;
       for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) e[i + j * P] = cs.x[level0_index(b, i, j, m)];
+        for (int i = 0; i < B; ++i) e[i + j * P] = cs.x[std::size_t(at[(j * B + i) * C])];
     }
 }
 

@@ -75,6 +75,8 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
   flux_ = t_.add_face_vector(t_.unused_name(base + ".flux"));
   t_.copy_bc(e_, a_, true);
   t_.copy_bc(probe_, a_, true);
+  for (const auto f : {r_, e_, probe_, image_}) t_.set_transient(f); // set before each use
+  t_.set_transient(flux_);
   if (alpha_.id < 0) {
     alpha_ = t_.add_face_vector(t_.unused_name(base + ".alpha"));
     std::fill(t_.data(alpha_).begin(), t_.data(alpha_).end(), 1.0);
@@ -217,6 +219,7 @@ Fields Poisson::work_vector(int k) {
   while (static_cast<int>(krylov_.size()) <= k) {
     const auto f = t_.add_scalar(t_.unused_name(t_.name(a_) + ".krylov" + std::to_string(krylov_.size())));
     t_.copy_bc(f, a_, true);
+    t_.set_transient(f);
     krylov_.push_back(f);
   }
   return {krylov_[static_cast<std::size_t>(k)]};

@@ -211,6 +211,12 @@ Viscosity::Viscosity(Tree& tree, Vector u, Vector b, Scalar eta, Scalar lambda, 
   t_.copy_bc(e_.y, u_.y, true);
   t_.copy_bc(probe_.x, u_.x, true);
   t_.copy_bc(probe_.y, u_.y, true);
+  for (const auto v : {r_, e_, probe_, image_}) { // set before each use
+    t_.set_transient(v.x);
+    t_.set_transient(v.y);
+  }
+  t_.set_transient(flux_u_);
+  t_.set_transient(flux_v_);
   refresh();
 }
 
@@ -448,6 +454,8 @@ Fields Viscosity::work_vector(int k) {
     const auto v = t_.add_vector(t_.unused_name(t_.name(u_.x) + ".vkrylov" + std::to_string(krylov_.size())));
     t_.copy_bc(v.x, u_.x, true);
     t_.copy_bc(v.y, u_.y, true);
+    t_.set_transient(v.x);
+    t_.set_transient(v.y);
     krylov_.push_back(v);
   }
   const Vector v = krylov_[static_cast<std::size_t>(k)];

@@ -7,7 +7,8 @@
 // reaches one cell around each cell needs few probes: with colours (gi mod 3, gj mod 3)
 // every 3 x 3 neighbourhood sees each colour once, so 9 probes per component recover every
 // entry (4 colours per direction across a periodic side, whose extent, a multiple of the
-// block size >= 4, 3 may not divide). The matrix is factorised once (Eigen's sparse LU).
+// block size >= 4, 3 may not divide). The matrix is factorised once (solvers/level0_lu.hpp: a band LU, or
+// Eigen's sparse LU where the band is wide).
 //
 // `bordered` adds the mean as a constraint, [A 1; 1^T 0] [e; mu] = [r; 0], for problems
 // whose null space is the constants (pure Neumann or periodic without lambda): it gives the

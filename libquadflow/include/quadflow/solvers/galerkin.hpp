@@ -25,7 +25,7 @@
 // Gauss-Seidel inside each block, blocks in parallel with their ghosts held) from a zero
 // correction and hands its residual down by full weighting (to the refined blocks below,
 // and to the coarser leaves beside its region, which the prolongation also reads); level 0
-// is solved directly (its stencils assembled into a sparse matrix, Eigen's sparse LU); up
+// is solved directly (its stencils assembled into a matrix, solvers/level0_lu.hpp); up
 // again, each level adds the prolonged coarser correction and relaxes in the reverse order.
 // The leaves' correction is the preconditioned residual.
 #pragma once

@@ -15,7 +15,7 @@
 // alpha on it, i.e. the face sum per unit length (restriction of the face field), not an
 // average of cell values, which fails with contrasts of 1e6; lambda is volume-averaged.
 // Level 0, the root blocks' grid, is solved directly (solvers/coarse.hpp: the stencil probed
-// into a sparse matrix, Eigen's sparse LU, factorised once).
+// into a matrix, factorised once by solvers/level0_lu.hpp).
 // The correction obeys the homogeneous version of a's boundary conditions.
 //
 // Pure Neumann (or periodic) problems without lambda need a compatible right-hand side (zero
