@@ -464,6 +464,10 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   // Most leaves are coarse (the static bulk, the air), and the sawtooth relaxes them again
   // at every finer level; once per finer level is enough (docs/silo.md, "Speed")
   params.viscous.coarser_leaf_relaxations = 1;
+  // The refined blocks' Galerkin stencils (100 coefficients a cell) are the dearest to
+  // relax; 2 of each level's 4 relaxations take them in: 6% more cycles, 5% less time
+  // (docs/silo.md, "Speed")
+  params.viscous.refined_relaxations = 2;
   // With the exit box the plain V-cycles slow down at the end of the discharge, once air
   // flows through the outlet into the box: at maxlevel 6 44 of 1623 steps reached the cap
   // of 30 cycles (from t = 100) and were retried, where one BiCGStab iteration (two cycles)

@@ -348,11 +348,11 @@ template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op
     }
 }
 
-void Poisson::relax(int k, bool coarser) {
+void Poisson::relax(int k, bool coarser, bool refined) {
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the 5-point formula here
-  if (galerkin_mode_)
+  if (galerkin_mode_ && refined)
     galerkin_->relax_cut(k, true, five_point);
   else
     t_.fill_ghosts(e_, plan, five_point);

@@ -370,14 +370,14 @@ void Viscosity::restrict_residual() {
   t_.restrict_all(r_.y);
 }
 
-void Viscosity::relax(int k, bool coarser) {
+void Viscosity::relax(int k, bool coarser, bool refined) {
   const int B = t_.block_size();
   const auto P = t_.stride();
   const auto& plan = t_.cut_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the equations here (their stencils are the same operator, read from 5 coefficients
   // per cell instead of 36)
-  if (galerkin_mode_) {
+  if (galerkin_mode_ && refined) {
     galerkin_->relax_cut(k, true, stencil_halo);
   } else {
     t_.fill_ghosts(e_.x, plan, stencil_halo);

@@ -534,3 +534,31 @@ TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
   EXPECT_LE(sb.iterations, sa.iterations + 4);
   EXPECT_NE(sa.residual_after, sb.residual_after) << "the option changed nothing in the cycle";
 }
+
+TEST(Viscosity, RefinedBlocksRelaxedTwicePerLevelReachTheSameSolution) {
+  // On Galerkin levels the refined blocks relax on their stored stencils, 100 coefficients a
+  // cell; relaxing them at the first 2 of a level's 4 relaxations only
+  // (MGParams::refined_relaxations, as the silo does) is still a preconditioner of the same
+  // operator: the stiff layer at 1e4 across resolution jumps, converged to 1e-8 relative
+  // both ways, gives the same velocity to 1e-9 of its maximum, in about as many BiCGStab
+  // iterations.
+  qf::MGParams params;
+  params.galerkin = true;
+  params.tolerance = 1e-8;
+  params.max_cycles = 60;
+  auto a = jump_problem(1e4, 1.0, layer);
+  auto b = jump_problem(1e4, 1.0, layer);
+  const auto sa = a.viscosity->solve_bicgstab(params);
+  params.refined_relaxations = 2;
+  const auto sb = b.viscosity->solve_bicgstab(params);
+  ASSERT_TRUE(sa.converged);
+  ASSERT_TRUE(sb.converged);
+  const auto [diff, scale] = largest_difference(a, b);
+  std::printf("iterations %d (every relaxation) and %d (2 a level), residuals %.2e and %.2e of %.2e; "
+              "largest difference %.2e of %.2e\n",
+              sa.iterations, sb.iterations, sa.residual_after, sb.residual_after, sa.residual_before, diff,
+              scale);
+  EXPECT_LE(diff, 1e-9 * scale);
+  EXPECT_LE(sb.iterations, sa.iterations + 4);
+  EXPECT_NE(sa.residual_after, sb.residual_after) << "the option changed nothing in the cycle";
+}

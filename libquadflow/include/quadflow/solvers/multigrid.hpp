@@ -12,7 +12,9 @@
 // at every finer level, nu times each: where most leaves are coarse (a static bulk, the
 // air) that is most of the work. MGParams::coarser_leaf_relaxations lets only the first few
 // of a level's relaxations take them in: their correction still answers the finer one
-// across the resolution jump, at a fraction of the cost.
+// across the resolution jump, at a fraction of the cost. On Galerkin levels,
+// MGParams::refined_relaxations does the same for the refined blocks, whose stored
+// stencils are the dearest to relax.
 //
 // A Problem provides:
 //   int depth() const;                 finest level
@@ -20,8 +22,10 @@
 //   void restrict_residual();          residual to every level
 //   void coarse_solve();               exact correction on level 0
 //   void prolong_correction(int k);    level-k correction from level k - 1
-//   void relax(int k, bool coarser);   one relaxation of the level-k correction, the leaves
-//                                      coarser than k included or not
+//   void relax(int k, bool coarser, bool refined);
+//                                      one relaxation of the level-k correction, the leaves
+//                                      coarser than k included or not, the refined blocks of
+//                                      a Galerkin level included or not
 //   void apply_correction();           solution += leaves' correction
 // Solvers return statistics and never print; the caller logs and decides what a solve that
 // reached its cap means.
@@ -49,6 +53,11 @@ struct MGParams {
   /// of the nrelax relaxations of level k in the sawtooth, how many (the first) relax the
   /// leaves coarser than k too; the others relax the level-k blocks only (all: the default)
   int coarser_leaf_relaxations = 1 << 30;
+  /// on Galerkin coarse levels, of the nrelax relaxations of level k, how many (the first)
+  /// relax its refined blocks, on their stored stencils (the dearest to read: 100
+  /// coefficients a cell for the viscous operator); the others relax its leaves only (all:
+  /// the default)
+  int refined_relaxations = 1 << 30;
   /// coarse levels by Galerkin products (solvers/galerkin.hpp) instead of rediscretised
   /// coefficients, in the cycle and in the Krylov solvers' preconditioner: for coefficient
   /// jumps of 1e4 to 1e6
@@ -72,7 +81,8 @@ template <class Problem> void mg_cycle(Problem& p, const MGParams& params, MGSta
   p.coarse_solve();
   for (int k = 1; k <= p.depth(); ++k) {
     p.prolong_correction(k);
-    for (int n = 0; n < params.nrelax; ++n) p.relax(k, n < params.coarser_leaf_relaxations);
+    for (int n = 0; n < params.nrelax; ++n)
+      p.relax(k, n < params.coarser_leaf_relaxations, n < params.refined_relaxations);
     st.relaxations += params.nrelax;
   }
   ++st.cycles;

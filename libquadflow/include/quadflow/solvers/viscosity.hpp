@@ -107,7 +107,7 @@ public:
   void restrict_residual();
   void coarse_solve();
   void prolong_correction(int k);
-  void relax(int k, bool coarser = true);
+  void relax(int k, bool coarser = true, bool refined = true);
   void apply_correction();
 
 private:
