@@ -462,8 +462,10 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   params.viscous.tolerance = s.viscous_tolerance;
   params.pressure.tolerance = s.pressure_tolerance;
   // Most leaves are coarse (the static bulk, the air), and the sawtooth relaxes them again
-  // at every finer level; once per finer level is enough (docs/silo.md, "Speed")
+  // at every finer level; once per finer level is enough (docs/silo.md, "Speed"), for the
+  // pressure too (8.45 cycles a step against 8.36, 1.5% less time)
   params.viscous.coarser_leaf_relaxations = 1;
+  params.pressure.coarser_leaf_relaxations = 1;
   // The refined blocks' Galerkin stencils (100 coefficients a cell) are the dearest to
   // relax; 2 of each level's 4 relaxations take them in: 6% more cycles, 5% less time
   // (docs/silo.md, "Speed")
