@@ -508,12 +508,14 @@ TEST(Viscosity, RelaxationSolvesTheEquationsTheOperatorApplies) {
   EXPECT_LE(moved, 1e-12);
 }
 
-TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
-  // The sawtooth relaxes the leaves coarser than a level again at that level; relaxing them
-  // at the first of its relaxations only (MGParams::coarser_leaf_relaxations, as the silo
-  // does) is still a preconditioner of the same operator: the stiff layer at 1e4, whose jump
-  // of eta crosses the resolution jumps, converged to 1e-8 relative both ways, gives the
-  // same velocity to 1e-9 of its maximum, in about as many BiCGStab iterations.
+namespace {
+
+/// The stiff layer at 1e4, whose jump of eta crosses the resolution jumps, solved by
+/// Galerkin BiCGStab to 1e-8 relative with every relaxation of the sawtooth and with the
+/// cycle `thin` makes: both converge, to the same velocity within 1e-9 of its maximum, in
+/// about as many iterations, and the option changes the cycle.
+void expect_same_solution_with_fewer_relaxations(const std::function<void(qf::MGParams&)>& thin,
+                                                 const char* what) {
   qf::MGParams params;
   params.galerkin = true;
   params.tolerance = 1e-8;
@@ -521,44 +523,35 @@ TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
   auto a = jump_problem(1e4, 1.0, layer);
   auto b = jump_problem(1e4, 1.0, layer);
   const auto sa = a.viscosity->solve_bicgstab(params);
-  params.coarser_leaf_relaxations = 1;
+  thin(params);
   const auto sb = b.viscosity->solve_bicgstab(params);
   ASSERT_TRUE(sa.converged);
   ASSERT_TRUE(sb.converged);
   const auto [diff, scale] = largest_difference(a, b);
-  std::printf("iterations %d (every relaxation) and %d (once a level), residuals %.2e and %.2e of %.2e; "
+  std::printf("iterations %d (every relaxation) and %d (%s), residuals %.2e and %.2e of %.2e; "
               "largest difference %.2e of %.2e\n",
-              sa.iterations, sb.iterations, sa.residual_after, sb.residual_after, sa.residual_before, diff,
-              scale);
+              sa.iterations, sb.iterations, what, sa.residual_after, sb.residual_after, sa.residual_before,
+              diff, scale);
   EXPECT_LE(diff, 1e-9 * scale);
   EXPECT_LE(sb.iterations, sa.iterations + 4);
   EXPECT_NE(sa.residual_after, sb.residual_after) << "the option changed nothing in the cycle";
+}
+
+} // namespace
+
+TEST(Viscosity, CoarserLeavesRelaxedOncePerLevelReachTheSameSolution) {
+  // The sawtooth relaxes the leaves coarser than a level again at that level; relaxing them
+  // at the first of its relaxations only (MGParams::coarser_leaf_relaxations, as the silo
+  // does) is still a preconditioner of the same operator.
+  expect_same_solution_with_fewer_relaxations([](qf::MGParams& p) { p.coarser_leaf_relaxations = 1; },
+                                              "coarser leaves once a level");
 }
 
 TEST(Viscosity, RefinedBlocksRelaxedTwicePerLevelReachTheSameSolution) {
   // On Galerkin levels the refined blocks relax on their stored stencils, 100 coefficients a
   // cell; relaxing them at the first 2 of a level's 4 relaxations only
   // (MGParams::refined_relaxations, as the silo does) is still a preconditioner of the same
-  // operator: the stiff layer at 1e4 across resolution jumps, converged to 1e-8 relative
-  // both ways, gives the same velocity to 1e-9 of its maximum, in about as many BiCGStab
-  // iterations.
-  qf::MGParams params;
-  params.galerkin = true;
-  params.tolerance = 1e-8;
-  params.max_cycles = 60;
-  auto a = jump_problem(1e4, 1.0, layer);
-  auto b = jump_problem(1e4, 1.0, layer);
-  const auto sa = a.viscosity->solve_bicgstab(params);
-  params.refined_relaxations = 2;
-  const auto sb = b.viscosity->solve_bicgstab(params);
-  ASSERT_TRUE(sa.converged);
-  ASSERT_TRUE(sb.converged);
-  const auto [diff, scale] = largest_difference(a, b);
-  std::printf("iterations %d (every relaxation) and %d (2 a level), residuals %.2e and %.2e of %.2e; "
-              "largest difference %.2e of %.2e\n",
-              sa.iterations, sb.iterations, sa.residual_after, sb.residual_after, sa.residual_before, diff,
-              scale);
-  EXPECT_LE(diff, 1e-9 * scale);
-  EXPECT_LE(sb.iterations, sa.iterations + 4);
-  EXPECT_NE(sa.residual_after, sb.residual_after) << "the option changed nothing in the cycle";
+  // operator.
+  expect_same_solution_with_fewer_relaxations([](qf::MGParams& p) { p.refined_relaxations = 2; },
+                                              "refined blocks twice a level");
 }
