@@ -463,7 +463,7 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   params.pressure.tolerance = s.pressure_tolerance;
   // Most leaves are coarse (the static bulk, the air), and the sawtooth relaxes them again
   // at every finer level; once per finer level is enough (docs/silo.md, "Speed"), for the
-  // pressure too (8.45 cycles a step against 8.36, 1.5% less time)
+  // pressure too (8.45 cycles a step against 8.36; 48.5 s against 51.9 s to T0 at maxlevel 7)
   params.viscous.coarser_leaf_relaxations = 1;
   params.pressure.coarser_leaf_relaxations = 1;
   // The refined blocks' Galerkin stencils (100 coefficients a cell) are the dearest to

@@ -3,8 +3,9 @@
 //
 // The root grid's unknowns are numbered row by row, C (gx + gy nx) + m, so a stencil of
 // radius R couples unknowns at most C (R nx + R) + C - 1 apart: the matrix is a band a few
-// rows of cells wide (the silo's root grid is 16 cells wide: 17 diagonals on each side for
-// the pressure, 69 for the Galerkin viscous operator of radius 2 and 2 components).
+// rows of cells wide (the silo's root grid is 16 cells wide: 16 diagonals on each side for
+// the pressure's five-point stencil, 69 for the Galerkin viscous operator of radius 2 and 2
+// components).
 //   Such a band is factorised by LU with partial pivoting in band storage (LAPACK's dgbtf2
 // layout: the band by columns, with kl more diagonals above it for the fill the row
 // exchanges bring): n kl (kl + ku) multiply-adds, contiguous in each column. A matrix whose
