@@ -4,6 +4,7 @@
 
 #include "quadflow/tree/owned.hpp"
 
+#include "quadflow/solvers/coarse.hpp"
 #include "quadflow/solvers/level0_lu.hpp"
 
 #include <algorithm>
@@ -94,9 +95,8 @@ inline double restriction_weight(int X, int Y, int I, int J, int B, std::ptrdiff
 
 struct GalerkinMG::Coarse {
   LevelZeroLU lu;
+  RootGrid grid;
   std::vector<double> x;
-  std::vector<std::int64_t> index; // of root block b's cell (i, j), component m: ((b B + j) B + i) C + m
-  std::int64_t nx = 0, ny = 0;
 };
 
 GalerkinMG::GalerkinMG(Tree& tree, Fields e, Fields f, Fields work)
@@ -187,18 +187,14 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
       if (!topo.is_leaf(p)) galerkin(p);
     });
   // level 0, assembled from its stencils
-  if (!coarse_) coarse_ = std::make_unique<Coarse>(); // kept across builds: its pattern is reused
+  if (!coarse_) { // kept across builds (the root blocks never change): a sparse LU's pattern is reused
+    coarse_ = std::make_unique<Coarse>();
+    coarse_->grid = RootGrid(t_, C);
+  }
   const Domain& dom = t_.domain();
-  coarse_->nx = std::int64_t(dom.nx) * B;
-  coarse_->ny = std::int64_t(dom.ny) * B;
-  const auto nx = coarse_->nx, ny = coarse_->ny;
+  const RootGrid& grid = coarse_->grid;
+  const auto nx = grid.nx(), ny = grid.ny();
   const std::int32_t roots = topo.level_begin(1);
-  coarse_->index.resize(std::size_t(roots) * B * B * C);
-  for (std::int32_t b = 0; b < roots; ++b)
-    for (int j = 0; j < B; ++j)
-      for (int i = 0; i < B; ++i)
-        for (int m = 0; m < C; ++m)
-          coarse_->index[((std::size_t(b) * B + j) * B + i) * C + m] = level0_index(b, i, j, m);
   std::vector<LevelZeroLU::Entry> entries;
   for (std::int32_t b = 0; b < roots; ++b) {
     const auto& key = topo.key(b);
@@ -219,11 +215,11 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
                 if (dom.periodic_y) y = (y + ny) % ny;
                 if (x < 0 || x >= nx || y < 0 || y >= ny)
                   throw std::logic_error("GalerkinMG: a level-0 coupling beyond a side was not folded");
-                entries.push_back({level0_index(b, i, j, m), (x + y * nx) * C + n, a});
+                entries.push_back({grid.unknown(b, i, j, m), grid.unknown(x, y, n), a});
               }
       }
   }
-  const std::int64_t n = nx * ny * C;
+  const std::int64_t n = grid.unknowns();
   if (!coarse_->lu.factorize(n, entries))
     throw std::runtime_error("GalerkinMG: the level-0 operator is singular");
   coarse_->x.resize(std::size_t(n));
@@ -498,35 +494,11 @@ void GalerkinMG::prolong_add(int k) {
   });
 }
 
-// Level 0's unknowns in the sparse system: cell (i, j) of root block b, component m.
-std::ptrdiff_t GalerkinMG::level0_index(std::int32_t b, int i, int j, int m) const {
-  const auto& key = t_.topology().key(b);
-  const int B = t_.block_size();
-  const std::int64_t gx = std::int64_t(key.x[0]) * B + i, gy = std::int64_t(key.x[1]) * B + j;
-  return static_cast<std::ptrdiff_t>((gx + gy * coarse_->nx) * C_ + m);
-}
-
 void GalerkinMG::solve_level0() {
-  const int B = t_.block_size();
-  const auto P = t_.stride();
   auto& cs = *coarse_;
-  const std::int32_t roots = t_.topology().level_begin(1);
-  const std::size_t C = std::size_t(C_);
-  for (std::int32_t b = 0; b < roots; ++b)
-    for (std::size_t m = 0; m < C; ++m) {
-      const double* f = t_.cells(f_[m], b);
-      const std::int64_t* at = cs.index.data() + std::size_t(b) * B * B * C + m;
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) cs.x[std::size_t(at[(j * B + i) * C])] = f[i + j * P];
-    }
+  cs.grid.gather(t_, f_, cs.x.data());
   cs.lu.solve(cs.x.data());
-  for (std::int32_t b = 0; b < roots; ++b)
-    for (std::size_t m = 0; m < C; ++m) {
-      double* e = t_.cells(e_[m], b);
-      const std::int64_t* at = cs.index.data() + std::size_t(b) * B * B * C + m;
-      for (int j = 0; j < B; ++j)
-        for (int i = 0; i < B; ++i) e[i + j * P] = cs.x[std::size_t(at[(j * B + i) * C])];
-    }
+  cs.grid.scatter(t_, e_, cs.x.data());
 }
 
 long GalerkinMG::cycle(int nu) {

@@ -94,21 +94,18 @@ bool LevelZeroLU::factorize_band(const std::vector<Entry>& entries) {
 }
 
 void LevelZeroLU::solve_band(double* x) const {
-  const auto at = [&](std::int64_t i, std::int64_t j) {
-    return ab_[std::size_t(kl_ + ku_ + i - j + j * ld_)];
-  };
   for (std::int64_t j = 0; j < n_; ++j) { // L: the exchanges and the unit lower band
     const std::int64_t p = row_[std::size_t(j)];
     if (p != j) std::swap(x[j], x[p]);
     const std::int64_t km = std::min(kl_, n_ - 1 - j);
-    const double* col = &ab_[std::size_t(kl_ + ku_ + j * ld_)];
+    const double* col = &band(j, j); // col[r] = L(j + r, j)
     const double v = x[j];
     for (std::int64_t r = 1; r <= km; ++r) x[j + r] -= col[r] * v;
   }
   for (std::int64_t j = n_ - 1; j >= 0; --j) { // U: kl + ku diagonals above its own
-    x[j] /= at(j, j);
+    x[j] /= band(j, j);
     const double v = x[j];
-    for (std::int64_t i = std::max<std::int64_t>(0, j - kl_ - ku_); i < j; ++i) x[i] -= at(i, j) * v;
+    for (std::int64_t i = std::max<std::int64_t>(0, j - kl_ - ku_); i < j; ++i) x[i] -= band(i, j) * v;
   }
 }
 

@@ -24,6 +24,38 @@
 
 namespace qf {
 
+/// The numbering of the coarsest level's unknowns that its matrices use (this solver's and
+/// the Galerkin hierarchy's): cell (i, j) of root block b, component m, is unknown
+/// C (gx + gy nx) + m, with (gx, gy) the cell on the root grid, nx cells wide. Row by row,
+/// so that the matrix is a band (solvers/level0_lu.hpp).
+class RootGrid {
+public:
+  RootGrid() = default;
+  RootGrid(const Tree& tree, int components);
+  std::int64_t nx() const { return nx_; }
+  std::int64_t ny() const { return ny_; }
+  std::int64_t unknowns() const { return nx_ * ny_ * components_; }
+  /// the unknown of cell (gx, gy) of the root grid, component m
+  std::int64_t unknown(std::int64_t gx, std::int64_t gy, int m) const {
+    return (gx + gy * nx_) * components_ + m;
+  }
+  /// the unknown of root block b's cell (i, j), component m
+  std::int64_t unknown(std::int32_t b, int i, int j, int m) const {
+    return map_[((std::size_t(b) * std::size_t(B_) + std::size_t(j)) * std::size_t(B_) + std::size_t(i)) *
+                    std::size_t(components_) +
+                std::size_t(m)];
+  }
+  /// x[unknown] = the fields (one per component) on the root blocks
+  void gather(const Tree& tree, const std::vector<Scalar>& fields, double* x) const;
+  /// the fields on the root blocks = x[unknown]
+  void scatter(Tree& tree, const std::vector<Scalar>& fields, const double* x) const;
+
+private:
+  std::int64_t nx_ = 0, ny_ = 0;
+  int components_ = 0, B_ = 0;
+  std::vector<std::int64_t> map_; // unknown(b, i, j, m) at ((b B + j) B + i) C + m
+};
+
 class CoarseSolver {
 public:
   /// probe, image: work fields (one per component) on which apply() acts, image = A probe,
@@ -36,10 +68,8 @@ public:
 
 private:
   struct Factor;
-  std::ptrdiff_t index(std::int32_t b, int i, int j, std::size_t m) const;
   Tree& t_;
-  std::size_t components_;
-  std::ptrdiff_t nx_ = 0, ny_ = 0; // the root grid's cells per direction
+  RootGrid grid_;
   std::unique_ptr<Factor> factor_;
 };
 

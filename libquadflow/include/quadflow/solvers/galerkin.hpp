@@ -94,7 +94,6 @@ private:
   void restrict_to(int k);
   void prolong_add(int k);
   void fill(int k);
-  std::ptrdiff_t level0_index(std::int32_t b, int i, int j, int m) const;
 
   Tree& t_;
   int C_;

@@ -48,7 +48,11 @@ public:
 private:
   bool factorize_band(const std::vector<Entry>& entries);
   void solve_band(double* x) const;
+  /// entry (i, j) of the band (and of its factors, once factorised)
   double& band(std::int64_t i, std::int64_t j) { return ab_[std::size_t(kl_ + ku_ + i - j + j * ld_)]; }
+  const double& band(std::int64_t i, std::int64_t j) const {
+    return ab_[std::size_t(kl_ + ku_ + i - j + j * ld_)];
+  }
 
   std::int64_t n_ = 0, kl_ = 0, ku_ = 0, ld_ = 0;
   bool banded_ = false;
