@@ -13,7 +13,8 @@
 // profiles [10],
 // fields [10, 50, 100],
 // snapshots 0 (an interval, 0: none), viscous_tolerance 1e-6, pressure_tolerance 1e-6,
-// cfl 0.5, adapt_every 1, at stresses|cells, quiet false, out (the output directory).
+// cfl 0.5, adapt_every 1, viscous_guess true (the viscous solve from the last step's change,
+// stopping at half steps), at stresses|cells, quiet false, out (the output directory).
 // Flags and --set override the case file.
 //
 // Writes into DIR:
@@ -247,6 +248,7 @@ int main(int argc, char** argv) {
   parameters.number("pressure_tolerance", s.pressure_tolerance);
   parameters.number("cfl", s.cfl);
   parameters.whole("adapt_every", s.adapt_every);
+  parameters.toggle("viscous_guess", s.viscous_guess);
   parameters.word("at", at, {"stresses", "cells"});
   parameters.toggle("quiet", quiet);
   parameters.text("out", out);

@@ -85,6 +85,7 @@ struct Settings {
   double pressure_tolerance = 1e-6; ///< NSParams::pressure (absolute, see there)
   int rebuild_every = 8;            ///< NSParams::viscous_rebuild_every
   int adapt_every = 1;              ///< adapt before every this many steps
+  bool viscous_guess = true;        ///< NSParams::viscous_guess_from_previous, MGParams::half_step_exit
 };
 
 /// What is refused: one line naming the parameter (by its case-file key), the value and what
@@ -470,6 +471,11 @@ inline Result run(const Settings& s, const std::function<void(const Scene&)>& ea
   // relax; 2 of each level's 4 relaxations take them in: 6% more cycles, 5% less time
   // (docs/silo.md, "Speed")
   params.viscous.refined_relaxations = 2;
+  // The bulk creeps: each step's viscous change is close to the last one's, so the solve
+  // starts from it and may stop at a half step (docs/silo.md, "Speed": 23% fewer cycles,
+  // Qbar the same at a ten times tighter tolerance)
+  params.viscous_guess_from_previous = s.viscous_guess;
+  params.viscous.half_step_exit = s.viscous_guess;
   // With the exit box the plain V-cycles slow down at the end of the discharge, once air
   // flows through the outlet into the box: at maxlevel 6 44 of 1623 steps reached the cap
   // of 30 cycles (from t = 100) and were retried, where one BiCGStab iteration (two cycles)

@@ -75,7 +75,7 @@ void NavierStokes::add_fields(const State* restart) {
   std::vector<std::string> names;
   if (restart) {
     names = words(restart->get<std::string>("ns.fields"));
-    if (names.size() != 8) throw std::runtime_error("NavierStokes restart: 'ns.fields' must name 8 fields");
+    if (names.size() != 10) throw std::runtime_error("NavierStokes restart: 'ns.fields' must name 10 fields");
   }
   const auto cell = [&](int k, const char* base) {
     if (!restart) return t_.add_scalar(t_.unused_name(base));
@@ -100,6 +100,7 @@ void NavierStokes::add_fields(const State* restart) {
   accel_ = t_.add_face_vector(t_.unused_name("u.acceleration"));
   rhs_ = t_.add_vector(t_.unused_name("u.rhs"));
   lambda_ = t_.add_scalar(t_.unused_name("u.lambda"));
+  viscous_change_ = {cell(8, "u.viscous_change.x"), cell(9, "u.viscous_change.y")};
   advection_ = std::make_unique<Advection>(t_, uf);
 }
 
@@ -119,7 +120,7 @@ void NavierStokes::checkpoint(State& state) const {
   std::string own, cells, faces = t_.name(uf);
   for (const auto f : {u.x, u.y, g.x, g.y}) cells += t_.name(f) + " ";
   own = cells + t_.name(uf);
-  for (const auto f : {p, rho, eta}) {
+  for (const auto f : {p, rho, eta, viscous_change_.x, viscous_change_.y}) {
     own += " " + t_.name(f);
     cells += t_.name(f) + " ";
   }
@@ -513,12 +514,14 @@ StepStats NavierStokes::step() {
     return m;
   });
   if (viscous > 0.0) {
+    const bool guess_from_previous = params_.viscous_guess_from_previous;
     for_each_leaf(t_, [&](std::int32_t b) {
       const double* r = t_.cells(rho, b);
       double* lam = t_.cells(lambda_, b);
       for (int m = 0; m < 2; ++m) {
         double* v = t_.cells(m ? u.y : u.x, b);
         const double* gg = t_.cells(m ? g.y : g.x, b);
+        const double* dv = t_.cells(m ? viscous_change_.y : viscous_change_.x, b);
         double* f = t_.cells(m ? rhs_.y : rhs_.x, b);
         for (int j = 0; j < B; ++j)
           for (int i = 0; i < B; ++i) {
@@ -526,6 +529,7 @@ StepStats NavierStokes::step() {
             v[c] += dt_ * gg[c];
             f[c] = -r[c] * v[c] / dt_;
             lam[c] = -r[c] / dt_;
+            if (guess_from_previous) v[c] += dv[c];
           }
       }
     });
@@ -576,12 +580,22 @@ StepStats NavierStokes::step() {
                                         : viscosity_->solve_bicgstab(mp);
         },
         st.viscous_retried);
+    // the change for the next step's guess: the solution less u* + dt g (= -f dt / rho);
+    // none after a failed solve, whose change may be far from the next one's
+    const bool keep = st.viscous.converged;
     for_each_leaf(t_, [&](std::int32_t b) {
+      const double* r = t_.cells(rho, b);
       for (int m = 0; m < 2; ++m) {
         double* v = t_.cells(m ? u.y : u.x, b);
         const double* gg = t_.cells(m ? g.y : g.x, b);
+        const double* f = t_.cells(m ? rhs_.y : rhs_.x, b);
+        double* dv = t_.cells(m ? viscous_change_.y : viscous_change_.x, b);
         for (int j = 0; j < B; ++j)
-          for (int i = 0; i < B; ++i) v[i + j * P] -= dt_ * gg[i + j * P];
+          for (int i = 0; i < B; ++i) {
+            const int c = i + j * static_cast<int>(P);
+            dv[c] = keep ? v[c] + f[c] * dt_ / r[c] : 0.0;
+            v[c] -= dt_ * gg[c];
+          }
       }
     });
     if (solid_.id >= 0) // the penalty left |u| below 1e-8 of the fluid's there: exactly 0

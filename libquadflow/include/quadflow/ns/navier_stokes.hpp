@@ -113,6 +113,12 @@ struct NSParams {
   /// iterations (docs/navier-stokes.md). A checkpoint continues bitwise when it is taken
   /// after a step that is a multiple of this.
   int viscous_rebuild_every = 1;
+  /// The viscous solve starts from u* + dt g plus the previous step's viscous change (the
+  /// solution less its guess) rather than from u* + dt g alone. Where the flow is steady the
+  /// viscous term takes back about the same dt g and advection every step, and the guess is
+  /// then right to O(dt^2): the silo at maxlevel 7 needs 20% fewer cycles (docs/silo.md).
+  /// The tolerance is the same either way, so only the guess, not the result, changes.
+  bool viscous_guess_from_previous = false;
   /// where failed solves are reported (empty: standard error, one line each)
   std::function<void(const std::string&)> log;
   NSParams() {
@@ -234,6 +240,9 @@ private:
   FaceVector alpha_, accel_;
   Vector rhs_;
   Scalar lambda_;
+  // the last viscous solve's change of u (its solution less its guess u* + dt g), carried
+  // through adaptation and checkpoints: the next solve's guess is u* + dt g plus this
+  Vector viscous_change_;
   std::unique_ptr<Advection> advection_;
   std::unique_ptr<Projection> projection_;
   std::unique_ptr<Viscosity> viscosity_;

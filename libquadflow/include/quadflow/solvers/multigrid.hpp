@@ -62,6 +62,12 @@ struct MGParams {
   /// coefficients, in the cycle and in the Krylov solvers' preconditioner: for coefficient
   /// jumps of 1e4 to 1e6
   bool galerkin = false;
+  /// BiCGStab stops at an iteration's half step when its residual s meets the target, a
+  /// preconditioning and an operator application early. Off by default: the solves then end
+  /// just below their target instead of well below it, and a run integrated to a steady
+  /// state settles no closer than the tolerance allows (the steady-state tests assert
+  /// changes far below it).
+  bool half_step_exit = false;
 };
 
 struct MGStats {
