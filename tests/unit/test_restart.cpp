@@ -5,6 +5,9 @@
 //   of its own (a time integral of the kinetic energy). 20 steps straight against 10 steps,
 //   a checkpoint (write_snapshot), a new program's read_snapshot and 10 steps: the same bits
 //   in every field and in the stage's value.
+//   The viscous solve from the last step's change (NSParams::viscous_guess_from_previous)
+//   carries that change through the checkpoint (the same test, with it on), and gives the
+//   flow of the plain solve to one solve's tolerance in fewer cycles.
 //   Failures: a pressure solve capped at one cycle fails, is retried (logged), and
 //   after max_failed_steps such steps step() throws SolveFailure; a non-finite velocity
 //   throws at once.
@@ -27,10 +30,11 @@ namespace {
 
 using qf::Side;
 
-qf::NSParams params() {
+qf::NSParams params(bool viscous_guess = false) {
   qf::NSParams p;
   p.ay = -1.0;
   p.dt_max = 0.01;
+  p.viscous_guess_from_previous = viscous_guess; // its field then carries the run's state
   return p;
 }
 
@@ -86,10 +90,13 @@ bool same_bits(const qf::Array& a, const qf::Array& b) {
 
 } // namespace
 
-TEST(Restart, ACheckpointContinuesBitwise) {
+class RestartBitwise : public ::testing::TestWithParam<bool> {};
+
+TEST_P(RestartBitwise, ACheckpointContinuesBitwise) {
+  const bool guess = GetParam();
   // the run straight through
   auto straight_tree = box();
-  qf::NavierStokes straight(*straight_tree, params());
+  qf::NavierStokes straight(*straight_tree, params(guess));
   Energy straight_energy;
   straight_energy.attach(straight);
   start(*straight_tree, straight);
@@ -99,7 +106,7 @@ TEST(Restart, ACheckpointContinuesBitwise) {
   const std::string path = (std::filesystem::temp_directory_path() / "quadflow_test_restart.h5").string();
   {
     auto tree = box();
-    qf::NavierStokes ns(*tree, params());
+    qf::NavierStokes ns(*tree, params(guess));
     Energy energy;
     energy.attach(ns);
     start(*tree, ns);
@@ -110,7 +117,7 @@ TEST(Restart, ACheckpointContinuesBitwise) {
   }
   // and continued by another program
   qf::Snapshot snap = qf::read_snapshot(path);
-  qf::NavierStokes resumed(snap.tree, params(), snap.state);
+  qf::NavierStokes resumed(snap.tree, params(guess), snap.state);
   Energy energy;
   energy.attach(resumed);
   set_conditions(snap.tree, resumed);
@@ -122,18 +129,28 @@ TEST(Restart, ACheckpointContinuesBitwise) {
   EXPECT_EQ(resumed.time(), straight.time());
   EXPECT_EQ(energy.integral, straight_energy.integral);
   EXPECT_GT(energy.integral, 0.0);
-  for (const char* name : {"u.x", "u.y", "g.x", "g.y", "p"}) {
+  for (const char* name : {"u.x", "u.y", "g.x", "g.y", "p", "u.viscous_change.x", "u.viscous_change.y"}) {
     const auto a = straight_tree->find_scalar(name), b = snap.tree.find_scalar(name);
     ASSERT_GE(b.id, 0) << name;
     EXPECT_TRUE(same_bits(straight_tree->data(a), snap.tree.data(b))) << name;
   }
   EXPECT_TRUE(same_bits(straight_tree->data(straight.uf), snap.tree.data(resumed.uf)));
+  // the change is there to carry only with the guess on (it is made either way)
+  double change = 0.0;
+  for (const double v : snap.tree.data(snap.tree.find_scalar("u.viscous_change.x")))
+    change = std::max(change, std::abs(v));
+  EXPECT_GT(change, 0.0);
   // the restart kept the solver's fields and dropped the work fields the file carried
   EXPECT_EQ(snap.tree.scalar_count(), straight_tree->scalar_count());
   EXPECT_EQ(snap.tree.face_count(), straight_tree->face_count());
   std::filesystem::remove(path);
   std::filesystem::remove(qf::xdmf_path(path));
 }
+
+// the viscous solve's guess from the last step's change (NSParams) is state the checkpoint
+// must carry: with it on, a resumed run that lost it would start its first solve elsewhere
+INSTANTIATE_TEST_SUITE_P(ViscousGuess, RestartBitwise, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "FromTheLastChange" : "Plain"; });
 
 TEST(Restart, FailedSolvesAreRetriedThenStopTheRun) {
   auto t = box();
@@ -167,4 +184,43 @@ TEST(Restart, ANonFiniteVelocityStopsTheRunAtOnce) {
   } catch (const qf::SolveFailure& e) {
     EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
   }
+}
+
+// The viscous solve from the last step's change: the same flow, to the solves' tolerance,
+// in fewer cycles. Each solve ends within tol max|u| of its solution (NSParams::viscous),
+// so N steps of two runs could part by 2 N tol max|u| (2.0e-4 here) if the errors added
+// up; they part by less than one solve's tolerance (measured 6.5e-8 against 2.5e-6), and
+// with a 45% cut in the cycles (134 against 238 over 40 steps).
+TEST(ViscousGuess, TheSameFlowToTheToleranceInFewerCycles) {
+  constexpr int steps = 40;
+  std::vector<qf::Array> velocity;
+  std::vector<long> cycles;
+  double umax = 0.0;
+  for (const bool guess : {false, true}) {
+    auto tree = box();
+    qf::NSParams p = params(guess);
+    p.viscous.half_step_exit = guess;
+    qf::NavierStokes ns(*tree, p);
+    start(*tree, ns);
+    long c = 0;
+    for (int n = 0; n < steps; ++n) {
+      const auto st = ns.step();
+      ASSERT_TRUE(st.viscous.converged);
+      c += st.viscous.cycles;
+    }
+    cycles.push_back(c);
+    qf::Array u = tree->data(ns.u.x);
+    u.insert(u.end(), tree->data(ns.u.y).begin(), tree->data(ns.u.y).end());
+    for (const double v : u) umax = std::max(umax, std::abs(v));
+    velocity.push_back(std::move(u));
+  }
+  double apart = 0.0;
+  for (std::size_t k = 0; k < velocity[0].size(); ++k)
+    apart = std::max(apart, std::abs(velocity[0][k] - velocity[1][k]));
+  const double one_solve = qf::NSParams{}.viscous.tolerance * umax;
+  std::printf("max|u| %.4f, apart %.3e (one solve's tolerance %.3e); viscous cycles %ld plain, %ld from "
+              "the last change\n",
+              umax, apart, one_solve, cycles[0], cycles[1]);
+  EXPECT_LE(apart, one_solve);
+  EXPECT_LT(cycles[1], cycles[0]);
 }
