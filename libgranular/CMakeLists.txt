@@ -9,6 +9,7 @@ add_library(granular
   src/contact/system.cpp
   src/contact/silo.cpp
   src/contact/coarse_grain.cpp
+  src/contact/tree_fields.cpp
 )
 add_library(quadflow::granular ALIAS granular)
 set_target_properties(granular PROPERTIES EXPORT_NAME granular OUTPUT_NAME quadflow_granular)

@@ -41,8 +41,9 @@
 // free_surfaces.csv (t_over_T0, t, x, h: the pile's top per 1 d column, at t/T0 = 0, 0.05,
 // 0.1, 0.15, 0.25, ..., 0.65 and at the end), grains_*.csv (x, y, r, vx, vy, stripe: the
 // band of initial height, H/10 each, at t/T0 = 0, 0.25, 0.5, 1 and at the end),
-// fields_tT.csv (squares of 2 d: x, y, phi, u, v, p), pressure7_tT.csv (squares of 7 d
-// centred on the outlet axis: x, y, p, p_over_rho_g_H) and profiles_tT.csv (along S1:
+// fields_tT.csv (squares of 2 d: x, y, phi, u, v, p), fields_tT.h5 and .xmf (the same on
+// a quadtree refined where the grains flow: contact/tree_fields.hpp), pressure7_tT.csv
+// (squares of 7 d centred on the outlet axis: x, y, p, p_over_rho_g_H) and profiles_tT.csv (along S1:
 // y = 10, S2: y = 40, H1: x = W/2; u, v normalised by their maxima, p by phi g H), all
 // averaged over t +- 1 for each T of --fields, and perfs.tsv (a line per step of the
 // discharge: its sweeps, residual, cap hit, latch, contacts, overlap). Pressures in rho_grain g d.
@@ -53,7 +54,9 @@
 
 #include <granular/contact/coarse_grain.hpp>
 #include <granular/contact/silo.hpp>
+#include <granular/contact/tree_fields.hpp>
 #include <granular/discharge.hpp>
+#include <quadflow/io/snapshot.hpp>
 
 #include <nlohmann/json.hpp>
 #include <omp.h>
@@ -119,19 +122,40 @@ std::vector<Dot> dots(const System& s) {
   return out;
 }
 
-/// The fields of one instant: a 2 d grid from x = 0 and a 7 d grid centred on x = W/2,
-/// sampled every 10 steps over [T - 1, T + 1].
+/// The quadtree of the fields: one root box W wide (root cells of W / 8, blocks of 8), as
+/// many boxes up as reach `top`, its finest cells W / 2^L the largest not above 2 d (1.41 d
+/// at W = 90: the continuum silo's cells at maxlevel 6).
+struct FieldTree {
+  qf::Domain domain;
+  int max_level;
+};
+
+/// The field tree's criterion: the wavelet detail of u and v, in sqrt(g d). The outflow
+/// reaches a few sqrt(g d) over the outlet and the creeping bulk moves at about 1e-2: the
+/// leaves are finest where the velocity's detail is a few percent of the outflow's.
+constexpr double velocity_tolerance = 0.05;
+
+FieldTree field_tree(double W, double top) {
+  const int ny = std::max(1, static_cast<int>(std::ceil(top / W)));
+  const int level = std::max(3, static_cast<int>(std::ceil(std::log2(W / 2.0) - 1e-12)));
+  return {qf::Domain{0.0, 0.0, W, 1, ny}, level};
+}
+
+/// The fields of one instant: a 2 d grid from x = 0, a 7 d grid centred on x = W/2 and the
+/// finest cells of the field tree, sampled every 10 steps over [T - 1, T + 1].
 struct FieldWindow {
   double T;
-  CoarseGrainer fine, coarse;
+  CoarseGrainer fine, coarse, tree;
 };
 
 FieldWindow make_window(double T, double W, double top) {
   const int ny2 = static_cast<int>(std::ceil(top / 2.0)), nx2 = static_cast<int>(std::ceil(W / 2.0));
   const double x7 = W / 2 - 3.5 - 7.0 * std::ceil((W / 2 - 3.5) / 7.0);
   const int nx7 = static_cast<int>(std::ceil((W - x7) / 7.0)), ny7 = static_cast<int>(std::ceil(top / 7.0));
+  const FieldTree layout = field_tree(W, top);
   return {T, CoarseGrainer(0.0, 0.0, 2.0, nx2, ny2, 0.0, W, 0.0),
-          CoarseGrainer(x7, 0.0, 7.0, nx7, ny7, 0.0, W, 0.0)};
+          CoarseGrainer(x7, 0.0, 7.0, nx7, ny7, 0.0, W, 0.0),
+          granular::contact::finest_cell_grainer(layout.domain, layout.max_level, 0.0, W, 0.0)};
 }
 
 std::string fmt_time(double T) {
@@ -268,7 +292,7 @@ int main(int argc, char** argv) {
     if (step % snapshot_steps == 0) snapshots.push_back({t, dots(st)});
     if (step % 10 == 0)
       for (FieldWindow& w : windows)
-        if (std::abs(t - w.T) <= 1.0 + 1e-9) w.fine.add(st), w.coarse.add(st);
+        if (std::abs(t - w.T) <= 1.0 + 1e-9) w.fine.add(st), w.coarse.add(st), w.tree.add(st);
     if (t >= progress_t) {
       progress_t += 1.0;
       double a = 0.0;
@@ -436,7 +460,28 @@ int main(int argc, char** argv) {
       }
       if (!f) return fail("cannot write into " + s.out);
     }
-    field_list.push_back({{"t", w.T}, {"window", {w.T - 1.0, w.T + 1.0}}, {"samples", w.fine.samples()}});
+    // the quadtree: refined where the grains flow (velocity_tolerance), HDF5 + XDMF as the
+    // continuum's snapshots
+    const FieldTree layout = field_tree(s.W, s.H + 2.0);
+    qf::Tree tree(layout.domain, qf::TreeOptions{8, layout.max_level});
+    const auto tree_fields = granular::contact::add_grain_fields(tree);
+    const auto adapted = granular::contact::coarse_grain_onto(tree, tree_fields, w.tree, velocity_tolerance);
+    qf::State state;
+    state.set("t", w.T);
+    state.set("window", std::vector<double>{w.T - 1.0, w.T + 1.0});
+    state.set("samples", static_cast<std::int64_t>(w.tree.samples()));
+    state.set("velocity_tolerance", velocity_tolerance);
+    try {
+      qf::write_snapshot(s.out + "/fields_t" + tag + ".h5", tree, state);
+    } catch (const std::exception& e) {
+      return fail(e.what());
+    }
+    field_list.push_back({{"t", w.T},
+                          {"window", {w.T - 1.0, w.T + 1.0}},
+                          {"samples", w.fine.samples()},
+                          {"tree_leaf_cells", tree.leaf_cells()},
+                          {"tree_finest_cell", layout.domain.box / (1 << layout.max_level)},
+                          {"tree_adapted", adapted.converged}});
   }
 
   const double nan = granular::DischargeMeasures::nan;

@@ -55,30 +55,41 @@ void CoarseGrainer::add(const System& s) {
 std::vector<CoarseCell> CoarseGrainer::cells() const {
   std::vector<CoarseCell> out;
   out.reserve(mass_.size());
-  const double S = std::max(samples_, 1);
   for (int j = 0; j < ny_; ++j)
-    for (int i = 0; i < nx_; ++i) {
-      const auto u = static_cast<std::size_t>(j) * nx_ + i;
-      const double xa = std::max(x0_ + i * cell_, x_lo_), xb = std::min(x0_ + (i + 1) * cell_, x_hi_);
-      const double ya = std::max(y0_ + j * cell_, y_lo_), yb = y0_ + (j + 1) * cell_;
-      const double area = std::max(xb - xa, 0.0) * std::max(yb - ya, 0.0);
-      CoarseCell c{};
-      c.x = x0_ + (i + 0.5) * cell_, c.y = y0_ + (j + 0.5) * cell_, c.area = area;
-      if (area > 0.0) {
-        c.phi = area_[u] / (S * area);
-        c.sxx = sxx_[u] / (S * area), c.syy = syy_[u] / (S * area), c.sxy = sxy_[u] / (S * area);
-      }
-      if (mass_[u] > 0.0) {
-        c.u = mvx_[u] / mass_[u], c.v = mvy_[u] / mass_[u];
-        if (area > 0.0) {
-          const double M = mass_[u], SA = S * area;
-          c.kxx = (mvxx_[u] - M * c.u * c.u) / SA, c.kyy = (mvyy_[u] - M * c.v * c.v) / SA;
-          c.kxy = (mvxy_[u] - M * c.u * c.v) / SA;
-        }
-      }
-      out.push_back(c);
-    }
+    for (int i = 0; i < nx_; ++i) out.push_back(average(i, j, 1));
   return out;
+}
+
+CoarseCell CoarseGrainer::average(int i, int j, int n) const {
+  const double S = std::max(samples_, 1);
+  const int i1 = std::min(i + n, nx_), j1 = std::min(j + n, ny_);
+  double mass = 0, mvx = 0, mvy = 0, mvxx = 0, mvyy = 0, mvxy = 0, grains = 0, sxx = 0, syy = 0, sxy = 0;
+  for (int q = std::max(j, 0); q < j1; ++q)
+    for (int k = std::max(i, 0); k < i1; ++k) {
+      const auto u = static_cast<std::size_t>(q) * nx_ + k;
+      mass += mass_[u], mvx += mvx_[u], mvy += mvy_[u];
+      mvxx += mvxx_[u], mvyy += mvyy_[u], mvxy += mvxy_[u];
+      grains += area_[u], sxx += sxx_[u], syy += syy_[u], sxy += sxy_[u];
+    }
+  // the square's part inside the region and the grid
+  const double xa = std::max(x0_ + i * cell_, x_lo_), xb = std::min(x0_ + i1 * cell_, x_hi_);
+  const double ya = std::max(y0_ + j * cell_, y_lo_), yb = y0_ + j1 * cell_;
+  const double area = std::max(xb - xa, 0.0) * std::max(yb - ya, 0.0);
+  CoarseCell c{};
+  c.x = x0_ + (i + 0.5 * n) * cell_, c.y = y0_ + (j + 0.5 * n) * cell_, c.area = area;
+  if (area > 0.0) {
+    c.phi = grains / (S * area);
+    c.sxx = sxx / (S * area), c.syy = syy / (S * area), c.sxy = sxy / (S * area);
+  }
+  if (mass > 0.0) {
+    c.u = mvx / mass, c.v = mvy / mass;
+    if (area > 0.0) {
+      const double SA = S * area;
+      c.kxx = (mvxx - mass * c.u * c.u) / SA, c.kyy = (mvyy - mass * c.v * c.v) / SA;
+      c.kxy = (mvxy - mass * c.u * c.v) / SA;
+    }
+  }
+  return c;
 }
 
 } // namespace granular::contact

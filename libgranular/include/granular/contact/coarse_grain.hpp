@@ -54,6 +54,11 @@ public:
   int samples() const { return samples_; }
   /// The averages so far, row by row from (x0, y0).
   std::vector<CoarseCell> cells() const;
+  /// The averages over the n x n squares from square (i, j) taken as one square of side
+  /// n cell (its part inside the region and the grid): the sums are added before they are
+  /// divided, so this is what a grainer of side n cell gives on that square, not a mean of
+  /// the small squares' averages.
+  CoarseCell average(int i, int j, int n) const;
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   double cell() const { return cell_; }
