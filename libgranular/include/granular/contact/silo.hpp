@@ -26,8 +26,12 @@
 //      damped at the rate `settle_damping` (5: the pile's residual motion dies in a fraction
 //      of a time unit instead of rattling on), until the kinetic energy per grain stays
 //      below `rest_energy` (1e-8 m g d) for 50 steps in a row; more than
-//      `max_settle_time` is a failure. The pile may still compact a little after the trim
-//      (the silo program reports the highest centre at t = 0).
+//      `max_settle_time` (200) is a failure. The damping slows a collapse, it does not stop
+//      it: at W = 20 d, H = 10 d a grain wedged between two others above the floor slid
+//      down from t = 20 to t = 84 of the settling, its speed growing by 5% a time unit,
+//      before the pile came to rest (it failed at the 60 allowed before). The pile may
+//      still compact a little after the trim (the silo program reports the highest centre
+//      at t = 0).
 // Measured (docs/silo_discrete.md): W = 30 d, H = 15 d in 20 to 50 s on one core, the
 // cost being the dense landing and settling (100 to 250 NLGS sweeps per step), not the
 // fall. A larger time step for the fall was tried (2 and 4 dt, once each at W = 30 d,
@@ -89,16 +93,16 @@ struct PileSpec {
 
 /// The deposition protocol's settings (see the header comment).
 struct DepositionControl {
-  double loose_cell = 1.25;    ///< side of the loose state's cells (> d_max)
-  double overfill = 1.1;       ///< grains deposited / grains of a pile of packing 0.8 filled to H
-  double damping = 0.5;        ///< velocity damping rate (terminal speed g / damping)
-  double settle_damping = 5.0; ///< velocity damping rate of the settling
-  double loose_tol = 1e-3;     ///< NLGS tolerance during the fall
-  int loose_cap = 300;         ///< NLGS cap during the fall
-  double tol = 1e-4;           ///< NLGS tolerance of the settling (the silo's)
-  int cap = 1000;              ///< NLGS cap of the settling
-  double rest_energy = 1e-8;   ///< at rest: kinetic energy per grain below this (m g d)
-  double max_settle_time = 60; ///< settling longer than this (each of the two) is a failure
+  double loose_cell = 1.25;     ///< side of the loose state's cells (> d_max)
+  double overfill = 1.1;        ///< grains deposited / grains of a pile of packing 0.8 filled to H
+  double damping = 0.5;         ///< velocity damping rate (terminal speed g / damping)
+  double settle_damping = 5.0;  ///< velocity damping rate of the settling
+  double loose_tol = 1e-3;      ///< NLGS tolerance during the fall
+  int loose_cap = 300;          ///< NLGS cap during the fall
+  double tol = 1e-4;            ///< NLGS tolerance of the settling (the silo's)
+  int cap = 1000;               ///< NLGS cap of the settling
+  double rest_energy = 1e-8;    ///< at rest: kinetic energy per grain below this (m g d)
+  double max_settle_time = 200; ///< settling longer than this (each of the two) is a failure
   /// called about every time unit: (phase, time, grains, kinetic energy per grain)
   std::function<void(const char*, double, std::size_t, double)> progress;
 };
