@@ -43,8 +43,9 @@
 // band of initial height, H/10 each, at t/T0 = 0, 0.25, 0.5, 1 and at the end),
 // fields_tT.csv (squares of 2 d: x, y, phi, u, v, p), fields_tT.h5 and .xmf (the same on
 // a quadtree refined where the grains flow: contact/tree_fields.hpp), pressure7_tT.csv
-// (squares of 7 d centred on the outlet axis: x, y, p, p_over_rho_g_H) and profiles_tT.csv (along S1:
-// y = 10, S2: y = 40, H1: x = W/2; u, v normalised by their maxima, p by phi g H), all
+// (squares of 7 d centred on the outlet axis: x, y, p, p_over_rho_g_H) and
+// profiles_tT.csv (along S1: y = 10, S2: y = 40, H1: x = W/2; u, v normalised by their
+// maxima, p by phi g H), all
 // averaged over t +- 1 for each T of --fields, and perfs.tsv (a line per step of the
 // discharge: its sweeps, residual, cap hit, latch, contacts, overlap). Pressures in rho_grain g d.
 // Bad input: one line naming the parameter, exit 1, nothing written. A failed deposition,
@@ -146,6 +147,7 @@ FieldTree field_tree(double W, double top) {
 struct FieldWindow {
   double T;
   CoarseGrainer fine, coarse, tree;
+  FieldTree layout;
 };
 
 FieldWindow make_window(double T, double W, double top) {
@@ -155,7 +157,7 @@ FieldWindow make_window(double T, double W, double top) {
   const FieldTree layout = field_tree(W, top);
   return {T, CoarseGrainer(0.0, 0.0, 2.0, nx2, ny2, 0.0, W, 0.0),
           CoarseGrainer(x7, 0.0, 7.0, nx7, ny7, 0.0, W, 0.0),
-          granular::contact::finest_cell_grainer(layout.domain, layout.max_level, 0.0, W, 0.0)};
+          granular::contact::finest_cell_grainer(layout.domain, layout.max_level, 0.0, W, 0.0), layout};
 }
 
 std::string fmt_time(double T) {
@@ -462,7 +464,7 @@ int main(int argc, char** argv) {
     }
     // the quadtree: refined where the grains flow (velocity_tolerance), HDF5 + XDMF as the
     // continuum's snapshots
-    const FieldTree layout = field_tree(s.W, s.H + 2.0);
+    const FieldTree& layout = w.layout;
     qf::Tree tree(layout.domain, qf::TreeOptions{8, layout.max_level});
     const auto tree_fields = granular::contact::add_grain_fields(tree);
     const auto adapted = granular::contact::coarse_grain_onto(tree, tree_fields, w.tree, velocity_tolerance);

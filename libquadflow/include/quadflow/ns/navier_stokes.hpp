@@ -117,7 +117,8 @@ struct NSParams {
   /// solution less its guess) rather than from u* + dt g alone. Where the flow is steady the
   /// viscous term takes back about the same dt g and advection every step, and the guess is
   /// then right to O(dt^2): the silo at maxlevel 7 needs 20% fewer cycles (docs/silo.md).
-  /// The tolerance is the same either way, so only the guess, not the result, changes.
+  /// The tolerance is the same, but the solves then end just below it instead of well below
+  /// it, and a run integrated to a steady state settles only to it: off by default.
   bool viscous_guess_from_previous = false;
   /// where failed solves are reported (empty: standard error, one line each)
   std::function<void(const std::string&)> log;
