@@ -150,7 +150,9 @@ TEST_P(RestartBitwise, ACheckpointContinuesBitwise) {
 // the viscous solve's guess from the last step's change (NSParams) is state the checkpoint
 // must carry: with it on, a resumed run that lost it would start its first solve elsewhere
 INSTANTIATE_TEST_SUITE_P(ViscousGuess, RestartBitwise, ::testing::Values(false, true),
-                         [](const auto& info) { return info.param ? "FromTheLastChange" : "Plain"; });
+                         [](const ::testing::TestParamInfo<bool>& guess) {
+                           return guess.param ? "FromTheLastChange" : "Plain";
+                         });
 
 TEST(Restart, FailedSolvesAreRetriedThenStopTheRun) {
   auto t = box();
