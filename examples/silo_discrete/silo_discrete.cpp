@@ -18,11 +18,14 @@
 //   build/examples/silo_discrete [case.toml] [--set key=value] --out DIR [--W 90] [--H 90] [--L 14.0625]
 //   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
-//       [--fields 1,10] [--threads N] [--coloured] [--relax 1] [--cap 1000] [--no-latch]
+//       [--fields 1,10] [--threads N] [--set coloured=false] [--relax 1] [--cap 1000] [--no-latch]
 //
-// --coloured: coloured Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over
-// each colour's contacts on --threads threads once there are Params::parallel_min of them;
-// the same bits for any thread count, other bits than the sequential sweep. --relax: the
+// --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
+// Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
+// --threads threads once there are Params::parallel_min of them; the same bits for any
+// thread count, other bits than the sequential sweep, and faster on one thread too (each
+// sweep streams through the contacts in colour order: 22.4 s against 28.3 s for the W = 30
+// d discharge). The deposition sweeps sequentially either way. --relax: the
 // Gauss-Seidel update over-relaxed (> 1) or damped (< 1), in (0, 2); the deposition keeps 1.
 // --cap: the sweeps per step at most (the tolerance stays 1e-4): a converged discharge of a
 // deep pile needs more than the default (docs/contact.md). --no-latch: a solve whose sweeps
@@ -86,7 +89,7 @@ struct Settings {
   std::uint64_t seed = 1;
   double mu = 0.5, e = 0.5, dt = 1e-3, clog_time = 20.0;
   int threads = 1;
-  bool coloured = false; ///< coloured Gauss-Seidel sweeps, parallel over each colour
+  bool coloured = true;  ///< coloured Gauss-Seidel sweeps, parallel over each colour
   bool no_latch = false; ///< let cycling solves run to the cap (SolverParams::latch_cycles off)
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
