@@ -3,8 +3,9 @@
 
 Writes into DIR: discharge.png (V/V0 and the outflow rate against t), free_surfaces.png,
 grains_*.png (the grains coloured by their initial height band, one per snapshot),
-fields_tT.png (velocity arrows over the solid fraction, pressure of the 7 d squares) and
-profiles_tT.png (S1, S2, H1).
+fields_tT.png (velocity arrows over the solid fraction, pressure of the 7 d squares),
+fields_tT_tree.png (the speed and the pressure on the leaves of the field tree,
+fields_tT.h5, with the leaves' edges; Debian's h5py) and profiles_tT.png (S1, S2, H1).
 """
 import csv
 import glob
@@ -17,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.collections import PatchCollection, PolyCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 
@@ -31,6 +32,31 @@ def table(path):
         except ValueError:
             out[key] = np.array([r[key] for r in rows])
     return out
+
+
+def plot_tree(path, tag, W, H, phi_bulk):
+    """The speed and p / (phi rho g H) on the field tree's leaf cells, edges drawn."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        cells = f["xdmf/points"][:][f["xdmf/quads"][:]]
+        speed = np.hypot(f["xdmf/u"][:], f["xdmf/v"][:])
+        p = f["xdmf/p"][:] / (phi_bulk * H)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 5))
+    for a, value, title, label in (
+        (ax[0], speed, f"speed on the field tree, t = {tag}", "|u| / sqrt(g d)"),
+        (ax[1], p, f"pressure on the field tree, t = {tag}", "p / (phi rho g H)"),
+    ):
+        pc = PolyCollection(cells, array=value, cmap="viridis", edgecolors="k", linewidths=0.1)
+        a.add_collection(pc)
+        fig.colorbar(pc, ax=a, label=label)
+        a.set_title(title)
+        a.set_xlim(0, W)
+        a.set_ylim(0, H + 2)
+        a.set_aspect("equal")
+    fig.tight_layout()
+    fig.savefig(path[:-3] + "_tree.png", dpi=120)
+    plt.close(fig)
 
 
 def main(d):
@@ -117,6 +143,10 @@ def main(d):
         fig.tight_layout()
         fig.savefig(path[:-4] + ".png", dpi=120)
         plt.close(fig)
+
+        tree_path = os.path.join(d, f"fields_t{tag}.h5")
+        if os.path.exists(tree_path):
+            plot_tree(tree_path, tag, W, H, s["packing_fraction"])
 
         prof_path = os.path.join(d, f"profiles_t{tag}.csv")
         if os.path.exists(prof_path):
