@@ -18,7 +18,8 @@
 //   build/examples/silo_discrete [case.toml] [--set key=value] --out DIR [--W 90] [--H 90] [--L 14.0625]
 //   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
-//       [--fields 1,10] [--threads N] [--set coloured=false] [--relax 1] [--cap 1000] [--no-latch]
+//       [--fields 1,10] [--field-window 1] [--threads N] [--set coloured=false] [--relax 1] [--cap 1000]
+//       [--no-latch]
 //
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
@@ -49,7 +50,7 @@
 // (squares of 7 d centred on the outlet axis: x, y, p, p_over_rho_g_H) and
 // profiles_tT.csv (along S1: y = 10, S2: y = 40, H1: x = W/2; u, v normalised by their
 // maxima, p by phi g H), all
-// averaged over t +- 1 for each T of --fields, and perfs.tsv (a line per step of the
+// averaged over t +- --field-window (1) for each T of --fields, and perfs.tsv (a line per step of the
 // discharge: its sweeps, residual, cap hit, latch, contacts, overlap). Pressures in rho_grain g d.
 // Bad input: one line naming the parameter, exit 1, nothing written. A failed deposition,
 // a pile out of balance or a broken run (overlaps above 1e-2 d, non-finite state, grains
@@ -94,6 +95,7 @@ struct Settings {
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
   std::vector<double> fields = {1.0, 10.0};
+  double field_window = 1.0; ///< the fields averaged over [T - this, T + this]
   std::string out, cache;
 };
 
@@ -146,7 +148,8 @@ FieldTree field_tree(double W, double top) {
 }
 
 /// The fields of one instant: a 2 d grid from x = 0, a 7 d grid centred on x = W/2 and the
-/// finest cells of the field tree, sampled every 10 steps over [T - 1, T + 1].
+/// finest cells of the field tree, sampled every 10 steps over [T - w, T + w] (w the
+/// field_window, 1 by default).
 struct FieldWindow {
   double T;
   CoarseGrainer fine, coarse, tree;
@@ -197,6 +200,8 @@ int main(int argc, char** argv) {
   parameters.number("relax", s.relax, {0.0, 2.0, true, true, "a relaxation factor in (0, 2)"});
   parameters.whole("cap", s.cap, {1.0, 1e7, false, false, "a whole number of sweeps in [1, 1e7]"});
   parameters.times("fields", s.fields);
+  parameters.number("field_window", s.field_window,
+                    {0.0, 1e3, true, false, "a half-width in (0, 1000] sqrt(d/g)"});
   parameters.text("out", s.out);
   parameters.text("cache", s.cache);
   if (const auto code = parameters.exit_code(argc, argv)) return *code;
@@ -297,7 +302,7 @@ int main(int argc, char** argv) {
     if (step % snapshot_steps == 0) snapshots.push_back({t, dots(st)});
     if (step % 10 == 0)
       for (FieldWindow& w : windows)
-        if (std::abs(t - w.T) <= 1.0 + 1e-9) w.fine.add(st), w.coarse.add(st), w.tree.add(st);
+        if (std::abs(t - w.T) <= s.field_window + 1e-9) w.fine.add(st), w.coarse.add(st), w.tree.add(st);
     if (t >= progress_t) {
       progress_t += 1.0;
       double a = 0.0;
@@ -473,7 +478,7 @@ int main(int argc, char** argv) {
     const auto adapted = granular::contact::coarse_grain_onto(tree, tree_fields, w.tree, velocity_tolerance);
     qf::State state;
     state.set("t", w.T);
-    state.set("window", std::vector<double>{w.T - 1.0, w.T + 1.0});
+    state.set("window", std::vector<double>{w.T - s.field_window, w.T + s.field_window});
     state.set("samples", static_cast<std::int64_t>(w.tree.samples()));
     state.set("velocity_tolerance", velocity_tolerance);
     try {
@@ -482,7 +487,7 @@ int main(int argc, char** argv) {
       return fail(e.what());
     }
     field_list.push_back({{"t", w.T},
-                          {"window", {w.T - 1.0, w.T + 1.0}},
+                          {"window", {w.T - s.field_window, w.T + s.field_window}},
                           {"samples", w.fine.samples()},
                           {"tree_leaf_cells", tree.leaf_cells()},
                           {"tree_finest_cell", layout.domain.box / (1 << layout.max_level)},
@@ -561,7 +566,8 @@ int main(int argc, char** argv) {
                               {"coloured", s.coloured},
                               {"latch_cycles", !s.no_latch},
                               {"relax", s.relax},
-                              {"fields", s.fields}}}};
+                              {"fields", s.fields},
+                              {"field_window", s.field_window}}}};
   std::ofstream f(s.out + "/summary.json");
   f << summary.dump(2) << "\n";
   if (!f) return fail("cannot write into " + s.out);
