@@ -75,10 +75,12 @@ void NavierStokes::add_fields(const State* restart) {
   std::vector<std::string> names;
   if (restart) {
     names = words(restart->get<std::string>("ns.fields"));
-    if (names.size() != 10) throw std::runtime_error("NavierStokes restart: 'ns.fields' must name 10 fields");
+    // 8: a checkpoint from before the viscous change was carried (it starts from none)
+    if (names.size() != 10 && names.size() != 8)
+      throw std::runtime_error("NavierStokes restart: 'ns.fields' must name 10 fields (or 8)");
   }
-  const auto cell = [&](int k, const char* base) {
-    if (!restart) return t_.add_scalar(t_.unused_name(base));
+  const auto cell = [&](std::size_t k, const char* base) {
+    if (!restart || k >= names.size()) return t_.add_scalar(t_.unused_name(base));
     const Scalar f = t_.find_scalar(names[k]);
     if (f.id < 0)
       throw std::runtime_error("NavierStokes restart: the checkpoint has no cell field '" + names[k] + "'");

@@ -7,7 +7,8 @@
 //   in every field and in the stage's value.
 //   The viscous solve from the last step's change (NSParams::viscous_guess_from_previous)
 //   carries that change through the checkpoint (the same test, with it on), and gives the
-//   flow of the plain solve to one solve's tolerance in fewer cycles.
+//   flow of the plain solve to one solve's tolerance in fewer cycles. A checkpoint from
+//   before that change was carried (8 solver fields) still resumes.
 //   Failures: a pressure solve capped at one cycle fails, is retried (logged), and
 //   after max_failed_steps such steps step() throws SolveFailure; a non-finite velocity
 //   throws at once.
@@ -23,6 +24,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -225,4 +227,26 @@ TEST(ViscousGuess, TheSameFlowToTheToleranceInFewerCycles) {
               umax, apart, one_solve, cycles[0], cycles[1]);
   EXPECT_LE(apart, one_solve);
   EXPECT_LT(cycles[1], cycles[0]);
+}
+
+// A checkpoint written before the viscous change was carried names 8 fields: it resumes,
+// its first solve starting from u* + dt g (the change made anew, zero).
+TEST(Restart, ACheckpointWithoutTheViscousChangeResumes) {
+  auto tree = box();
+  qf::NavierStokes ns(*tree, params(true));
+  start(*tree, ns);
+  for (int n = 0; n < 5; ++n) ns.step();
+  qf::State state;
+  ns.checkpoint(state);
+  std::istringstream names(state.get<std::string>("ns.fields"));
+  std::string older, name;
+  for (int k = 0; k < 8 && names >> name; ++k) older += (k ? " " : "") + name;
+  state.set("ns.fields", older);
+  qf::NavierStokes resumed(*tree, params(true), state);
+  set_conditions(*tree, resumed);
+  resumed.resume(state);
+  EXPECT_EQ(resumed.steps(), 5);
+  for (int n = 0; n < 5; ++n) EXPECT_TRUE(resumed.step().viscous.converged);
+  state.set("ns.fields", std::string("u.x u.y"));
+  EXPECT_THROW(qf::NavierStokes(*tree, params(true), state), std::runtime_error);
 }
