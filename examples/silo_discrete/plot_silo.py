@@ -34,6 +34,13 @@ def table(path):
     return out
 
 
+def silo_frame(a, W, H):
+    """The silo's box, to scale."""
+    a.set_xlim(0, W)
+    a.set_ylim(0, H + 2)
+    a.set_aspect("equal")
+
+
 def plot_tree(path, tag, W, H, phi_bulk):
     """The speed and p / (phi rho g H) on the field tree's leaf cells, edges drawn."""
     import h5py
@@ -51,9 +58,7 @@ def plot_tree(path, tag, W, H, phi_bulk):
         a.add_collection(pc)
         fig.colorbar(pc, ax=a, label=label)
         a.set_title(title)
-        a.set_xlim(0, W)
-        a.set_ylim(0, H + 2)
-        a.set_aspect("equal")
+        silo_frame(a, W, H)
     fig.tight_layout()
     fig.savefig(path[:-3] + "_tree.png", dpi=120)
     plt.close(fig)
@@ -91,9 +96,7 @@ def main(d):
         m = fs["t"] == t
         lab = f"t/T0 = {fs['t_over_T0'][m][0]:.2f}" if np.isfinite(fs["t_over_T0"][m][0]) else f"t = {t:.1f}"
         ax.plot(fs["x"][m], fs["h"][m], lw=1, label=lab)
-    ax.set_xlim(0, W)
-    ax.set_ylim(0, H + 2)
-    ax.set_aspect("equal")
+    silo_frame(ax, W, H)
     ax.set_xlabel("x / d")
     ax.set_ylabel("y / d")
     ax.legend(fontsize=7)
@@ -137,9 +140,7 @@ def main(d):
         fig.colorbar(im, ax=ax[1], label="p / (phi rho g H)")
         ax[1].set_title(f"pressure, squares of 7 d, t = {tag}")
         for a in ax:
-            a.set_xlim(0, W)
-            a.set_ylim(0, H + 2)
-            a.set_aspect("equal")
+            silo_frame(a, W, H)
         fig.tight_layout()
         fig.savefig(path[:-4] + ".png", dpi=120)
         plt.close(fig)

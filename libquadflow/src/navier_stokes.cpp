@@ -583,8 +583,9 @@ StepStats NavierStokes::step() {
         },
         st.viscous_retried);
     // the change for the next step's guess: the solution less u* + dt g (= -f dt / rho);
-    // none after a failed solve, whose change may be far from the next one's
-    const bool keep = st.viscous.converged;
+    // none after a failed solve, whose change may be far from the next one's, nor without
+    // the guess (the field then stays 0)
+    const bool keep = guess_from_previous && st.viscous.converged;
     for_each_leaf(t_, [&](std::int32_t b) {
       const double* r = t_.cells(rho, b);
       for (int m = 0; m < 2; ++m) {

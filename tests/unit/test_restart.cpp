@@ -137,11 +137,14 @@ TEST_P(RestartBitwise, ACheckpointContinuesBitwise) {
     EXPECT_TRUE(same_bits(straight_tree->data(a), snap.tree.data(b))) << name;
   }
   EXPECT_TRUE(same_bits(straight_tree->data(straight.uf), snap.tree.data(resumed.uf)));
-  // the change is there to carry only with the guess on (it is made either way)
+  // the change is there to carry with the guess on, and stays 0 without it
   double change = 0.0;
   for (const double v : snap.tree.data(snap.tree.find_scalar("u.viscous_change.x")))
     change = std::max(change, std::abs(v));
-  EXPECT_GT(change, 0.0);
+  if (guess)
+    EXPECT_GT(change, 0.0);
+  else
+    EXPECT_EQ(change, 0.0);
   // the restart kept the solver's fields and dropped the work fields the file carried
   EXPECT_EQ(snap.tree.scalar_count(), straight_tree->scalar_count());
   EXPECT_EQ(snap.tree.face_count(), straight_tree->face_count());

@@ -152,13 +152,14 @@ MGStats bicgstab_solve(Problem& pb, const MGParams& params, Precondition&& preco
       combine<2>(t, s, {1.0, -alpha}, {&r, &v});
       // the half step's residual s may already meet the target: x + alpha y is then the
       // answer, a preconditioning and an operator application early (a max norm's cost)
-      if (const double half = params.half_step_exit ? max_norm(t, s, scratch) : target + 1.0;
-          half <= target) {
-        combine<2>(t, x, {1.0, alpha}, {&x, &y});
-        combine<1>(t, r, {1.0}, {&s});
-        norm = half;
-        ++st.iterations;
-        break;
+      if (params.half_step_exit) {
+        if (const double half = max_norm(t, s, scratch); half <= target) {
+          combine<2>(t, x, {1.0, alpha}, {&x, &y});
+          combine<1>(t, r, {1.0}, {&s});
+          norm = half;
+          ++st.iterations;
+          break;
+        }
       }
       precondition(s, z, st);
       pb.apply(z, tt);
