@@ -7,6 +7,7 @@ add_library(granular
   src/contact/detection.cpp
   src/contact/solver.cpp
   src/contact/system.cpp
+  src/contact/system_state.cpp
   src/contact/silo.cpp
   src/contact/coarse_grain.cpp
   src/contact/tree_fields.cpp

@@ -82,6 +82,11 @@ add_test(NAME silo_discrete.fields
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/silo_discrete_fields
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/silo_discrete_fields.cmake)
 set_tests_properties(silo_discrete.fields PROPERTIES LABELS unit TIMEOUT 60)
+add_test(NAME silo_discrete.restart
+  COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:silo_discrete>
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/silo_discrete_restart
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/silo_discrete_restart.cmake)
+set_tests_properties(silo_discrete.restart PROPERTIES LABELS unit TIMEOUT 60)
 # The restart tests run the silo on 2 threads: they take both cores (PROCESSORS 2), so that
 # ctest starts nothing beside them. With two such tests side by side, 4 threads on 2 cores,
 # each barrier waited for a descheduled thread: in CI a 3-s test took 119 s and a 4.5-s one

@@ -19,8 +19,13 @@
 //   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
 //       [--fields 1,10] [--field-window 1] [--threads N] [--set coloured=false] [--relax 1] [--cap 1000]
-//       [--no-latch]
+//       [--no-latch] [--checkpoint-every T]
+//   build/examples/silo_discrete --restart DIR/checkpoint.bin --out DIR2 [--end T] [--threads N]
 //
+// --checkpoint-every T: DIR/checkpoint.bin after the first step past each multiple of T
+// (the System, the discharge's state and the outputs gathered so far, written beside and
+// renamed); --restart continues it to the same bits as the run straight through, with the
+// checkpoint's parameters (end, threads, out, cache and checkpoint_every may change).
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
 // --threads threads once there are Params::parallel_min of them; the same bits for any
@@ -72,8 +77,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -95,9 +102,26 @@ struct Settings {
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
   std::vector<double> fields = {1.0, 10.0};
-  double field_window = 1.0; ///< the fields averaged over [T - this, T + this]
+  double field_window = 1.0;     ///< the fields averaged over [T - this, T + this]
+  double checkpoint_every = 0.0; ///< simulated time between checkpoints (0: none)
   std::string out, cache;
 };
+
+/// What a continuation may set anew; every other parameter is the checkpoint's.
+bool may_change_on_restart(const std::string& key) {
+  return key == "end" || key == "threads" || key == "out" || key == "cache" || key == "checkpoint_every";
+}
+
+/// The first parameter whose resolved line differs between two resolved texts (empty: none)
+/// among those a continuation keeps: its key, and its two lines.
+std::string changed_parameter(const std::string& checkpoint, const std::string& now) {
+  std::istringstream a(checkpoint), b(now);
+  for (std::string la, lb; std::getline(a, la) && std::getline(b, lb);) {
+    const std::string key = la.substr(0, la.find(' '));
+    if (la != lb && !may_change_on_restart(key)) return lb + " (the checkpoint's: " + la + ")";
+  }
+  return "";
+}
 
 /// The pile's top per column of 1 d: the highest y + r of the grains with centres in the
 /// silo (y >= 0) and in the column (0 where there is none).
@@ -177,6 +201,101 @@ int fail(const std::string& what) {
   return 2;
 }
 
+/// The checkpoint file's first bytes (then the resolved parameters, the opening's figures,
+/// the System, the discharge's state and the outputs gathered so far).
+constexpr char checkpoint_magic[8] = {'Q', 'F', 'D', 'S', 'I', 'L', 'O', '1'};
+
+/// What was known when the outlet opened: the summary's figures of the pile.
+struct Opening {
+  double phi = 0.0, top_centre = 0.0;
+  bool cache_hit = false;
+  std::string cache_file;
+  std::size_t deposited = 0;
+  std::uint64_t deposition_steps = 0;
+  double deposition_time = 0.0, deposition_energy = 0.0, deposition_overlap = 0.0, deposition_seconds = 0.0;
+  BalanceStats balance;
+  std::vector<int> stripe; ///< per grain id: the band of initial height, H/10 each
+};
+
+/// One line of perfs.tsv: a step's solver figures.
+struct StepRow {
+  double t;
+  ContactStats stats;
+  std::size_t grains;
+};
+
+/// What the discharge's observer gathers as the run goes.
+struct Outputs {
+  std::vector<std::pair<double, std::vector<double>>> surfaces; ///< the free surface every 0.25
+  std::vector<std::pair<double, std::vector<Dot>>> snapshots;   ///< the grains every time unit
+  std::vector<FieldWindow> windows;                             ///< the fields being averaged
+  std::vector<StepRow> perfs;
+  long step = 0;           ///< the discharge's steps so far
+  double progress_t = 0.0; ///< the time of the next progress line
+};
+
+void write_opening(StateWriter& w, const Opening& o) {
+  w.put(o.phi), w.put(o.top_centre), w.put(o.cache_hit), w.put(o.cache_file);
+  w.put(o.deposited), w.put(o.deposition_steps), w.put(o.deposition_time), w.put(o.deposition_energy);
+  w.put(o.deposition_overlap), w.put(o.deposition_seconds), w.put(o.balance), w.put(o.stripe);
+}
+
+void read_opening(StateReader& r, Opening& o) {
+  r.get(o.phi), r.get(o.top_centre), r.get(o.cache_hit), r.get(o.cache_file);
+  r.get(o.deposited), r.get(o.deposition_steps), r.get(o.deposition_time), r.get(o.deposition_energy);
+  r.get(o.deposition_overlap), r.get(o.deposition_seconds), r.get(o.balance), r.get(o.stripe);
+}
+
+template <class T>
+void write_series(StateWriter& w, const std::vector<std::pair<double, std::vector<T>>>& v) {
+  w.put(static_cast<std::uint64_t>(v.size()));
+  for (const auto& [t, values] : v) w.put(t), w.put(values);
+}
+
+template <class T> void read_series(StateReader& r, std::vector<std::pair<double, std::vector<T>>>& v) {
+  v.resize(static_cast<std::size_t>(std::min(r.get<std::uint64_t>(), StateReader::max_length)));
+  for (auto& [t, values] : v) r.get(t), r.get(values);
+}
+
+void write_outputs(StateWriter& w, const Outputs& o) {
+  write_series(w, o.surfaces);
+  write_series(w, o.snapshots);
+  w.put(static_cast<std::uint64_t>(o.windows.size()));
+  for (const FieldWindow& f : o.windows) w.put(f.T), f.fine.save(w), f.coarse.save(w), f.tree.save(w);
+  w.put(o.perfs), w.put(o.step), w.put(o.progress_t);
+}
+
+/// into outputs whose windows are made for the run's --fields
+void read_outputs(StateReader& r, Outputs& o) {
+  read_series(r, o.surfaces);
+  read_series(r, o.snapshots);
+  if (r.get<std::uint64_t>() != o.windows.size()) throw std::runtime_error("fields of another run");
+  for (FieldWindow& f : o.windows) {
+    if (r.get<double>() != f.T) throw std::runtime_error("fields of another run");
+    f.fine.restore(r), f.coarse.restore(r), f.tree.restore(r);
+  }
+  r.get(o.perfs), r.get(o.step), r.get(o.progress_t);
+  if (o.surfaces.empty() || o.snapshots.empty()) throw std::runtime_error("no outputs of the opening");
+}
+
+/// The checkpoint: written beside and renamed, so the last good one stays whole.
+bool write_checkpoint(const std::string& path, const std::string& parameters, const Opening& open,
+                      const System& sys, const DischargeState& state, const Outputs& kept) {
+  const std::string part = path + ".part";
+  {
+    std::ofstream f(part, std::ios::binary | std::ios::trunc);
+    f.write(checkpoint_magic, sizeof checkpoint_magic);
+    StateWriter w(f);
+    w.put(parameters);
+    write_opening(w, open);
+    sys.save(w);
+    state.save(w);
+    write_outputs(w, kept);
+    if (!f) return false;
+  }
+  return std::rename(part.c_str(), path.c_str()) == 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -202,9 +321,52 @@ int main(int argc, char** argv) {
   parameters.times("fields", s.fields);
   parameters.number("field_window", s.field_window,
                     {0.0, 1e3, true, false, "a half-width in (0, 1000] sqrt(d/g)"});
+  parameters.number("checkpoint_every", s.checkpoint_every,
+                    {0.0, 1e4, false, false, "a time in [0, 10000] sqrt(d/g) (0: none)"});
   parameters.text("out", s.out);
   parameters.text("cache", s.cache);
-  if (const auto code = parameters.exit_code(argc, argv)) return *code;
+  // --restart FILE: the checkpoint's parameters first, then the case file, --set and flags
+  std::string restart, checkpoint_parameters;
+  std::ifstream checkpoint;
+  std::vector<char*> args(argv, argv + argc);
+  for (std::size_t a = 1; a < args.size(); ++a) {
+    if (std::string(args[a]) != "--restart") continue;
+    if (a + 1 >= args.size()) {
+      std::fprintf(stderr, "silo_discrete: --restart needs a checkpoint file\n");
+      return 1;
+    }
+    restart = args[a + 1];
+    args.erase(args.begin() + static_cast<std::ptrdiff_t>(a),
+               args.begin() + static_cast<std::ptrdiff_t>(a) + 2);
+    checkpoint.open(restart, std::ios::binary);
+    char magic[sizeof checkpoint_magic] = {};
+    checkpoint.read(magic, sizeof magic);
+    if (!checkpoint || std::memcmp(magic, checkpoint_magic, sizeof magic) != 0) {
+      std::fprintf(stderr, "silo_discrete: --restart %s: not a checkpoint of silo_discrete\n",
+                   restart.c_str());
+      return 1;
+    }
+    try {
+      StateReader in(checkpoint);
+      in.get(checkpoint_parameters);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "silo_discrete: --restart %s: cannot read the checkpoint (%s)\n", restart.c_str(),
+                   e.what());
+      return 1;
+    }
+    if (!parameters.read_text(checkpoint_parameters, restart)) return 1;
+    break;
+  }
+  if (const auto code = parameters.exit_code(static_cast<int>(args.size()), args.data())) return *code;
+  if (!restart.empty())
+    if (const std::string changed = changed_parameter(checkpoint_parameters, parameters.resolved_text());
+        !changed.empty()) {
+      std::fprintf(stderr,
+                   "silo_discrete: --restart %s: %s: a continuation keeps the run's parameters (only end, "
+                   "threads, out, cache and checkpoint_every may change)\n",
+                   restart.c_str(), changed.c_str());
+      return 1;
+    }
   if (seed != std::floor(seed)) {
     std::fprintf(stderr, "silo_discrete: seed = %g: must be a whole number in [0, 4e9] (set by %s)\n", seed,
                  parameters.origin("seed").c_str());
@@ -225,73 +387,97 @@ int main(int argc, char** argv) {
                  s.W - 2.0);
     return 1;
   }
+  // the run's state: made at the opening, or the checkpoint's
+  PileSpec spec;
+  spec.W = s.W, spec.H = s.H, spec.seed = s.seed, spec.mu = s.mu, spec.dt = s.dt;
+  Opening open;
+  System sys;
+  DischargeState discharge_state;
+  Outputs kept; // what the observer keeps
+  for (double T : s.fields) kept.windows.push_back(make_window(T, s.W, s.H + 2.0));
+  auto& surfaces = kept.surfaces;
+  auto& snapshots = kept.snapshots;
+  auto& windows = kept.windows;
+  auto& perfs = kept.perfs;
+  long& step = kept.step;
+  double& progress_t = kept.progress_t;
+  if (!restart.empty()) try {
+      StateReader in(checkpoint);
+      read_opening(in, open);
+      sys = System::load(in);
+      discharge_state = DischargeState::load(in);
+      read_outputs(in, kept);
+      if (open.stripe.empty() || sys.disks().size() > open.stripe.size())
+        throw std::runtime_error("an inconsistent opening");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "silo_discrete: --restart %s: cannot read the checkpoint (%s)\n", restart.c_str(),
+                   e.what());
+      return 1;
+    }
   if (!cli::make_directory("silo_discrete", "--out", s.out)) return 1;
   if (!s.cache.empty() && !cli::make_directory("silo_discrete", "--cache", s.cache)) return 1;
   omp_set_num_threads(s.threads);
 
-  // the pile: from the cache, or deposited (and cached)
-  PileSpec spec;
-  spec.W = s.W, spec.H = s.H, spec.seed = s.seed, spec.mu = s.mu, spec.dt = s.dt;
-  const std::string cache_file = s.cache.empty() ? "" : s.cache + "/" + pile_cache_name(spec);
-  std::optional<Pile> pile = cache_file.empty() ? std::nullopt : read_pile(cache_file, spec);
-  const bool cache_hit = pile.has_value();
-  DepositionStats dep;
-  if (!pile) {
-    DepositionControl control;
-    control.progress = [](const char* phase, double t, std::size_t n, double ke) {
-      std::fprintf(stderr, "\rdeposition: %-6s t %7.1f  grains %6zu  kinetic energy per grain %.2e   ", phase,
-                   t, n, ke);
-    };
-    pile = deposit_pile(spec, control, &dep);
-    std::fprintf(stderr, "\n");
-    if (!dep.settled) return fail("the deposition failed: " + dep.failure);
-    if (!cache_file.empty() && !write_pile(cache_file, spec, *pile))
-      std::fprintf(stderr, "silo_discrete: warning: cannot write the cache file %s\n", cache_file.c_str());
+  if (restart.empty()) {
+    // the pile: from the cache, or deposited (and cached)
+    const std::string cache_file = s.cache.empty() ? "" : s.cache + "/" + pile_cache_name(spec);
+    std::optional<Pile> pile = cache_file.empty() ? std::nullopt : read_pile(cache_file, spec);
+    open.cache_file = cache_file;
+    open.cache_hit = pile.has_value();
+    DepositionStats dep;
+    if (!pile) {
+      DepositionControl control;
+      control.progress = [](const char* phase, double t, std::size_t n, double ke) {
+        std::fprintf(stderr, "\rdeposition: %-6s t %7.1f  grains %6zu  kinetic energy per grain %.2e   ",
+                     phase, t, n, ke);
+      };
+      pile = deposit_pile(spec, control, &dep);
+      std::fprintf(stderr, "\n");
+      if (!dep.settled) return fail("the deposition failed: " + dep.failure);
+      if (!cache_file.empty() && !write_pile(cache_file, spec, *pile))
+        std::fprintf(stderr, "silo_discrete: warning: cannot write the cache file %s\n", cache_file.c_str());
+    }
+    if (!open.cache_hit) {
+      open.deposited = dep.deposited, open.deposition_steps = dep.steps, open.deposition_time = dep.time;
+      open.deposition_energy = dep.kinetic_energy, open.deposition_overlap = dep.max_interpenetration;
+      open.deposition_seconds = dep.seconds;
+    }
+    open.phi = pile->packing_fraction();
+    for (const Grain& g : pile->grains) open.top_centre = std::max(open.top_centre, g.y);
+
+    Params p = silo_params(spec, s.e);
+    p.solver.coloured = s.coloured;
+    p.solver.latch_cycles = !s.no_latch;
+    p.solver.relax = s.relax;
+    p.solver.max_sweeps = s.cap;
+    sys = load_pile(*pile, p);
+
+    // the settled pile carries its weight on the walls (with the run's law and solver)
+    const BalanceStats balance = open.balance = static_balance(sys, 4, 100);
+    std::fprintf(stderr, "static balance: %.2e (windows of 100 steps), %.2e per step, largest speed %.1e\n",
+                 balance.max_error, balance.max_step_error, balance.max_speed);
+    if (!(balance.max_error <= 1e-3))
+      return fail("the settled pile is not in balance: the walls carry its weight to " +
+                  std::to_string(balance.max_error) + " > 1e-3 (not settled, or the solver not converged)");
+
+    // stripes: the band of initial height, H/10 each
+    open.stripe.resize(pile->grains.size());
+    for (std::size_t k = 0; k < pile->grains.size(); ++k)
+      open.stripe[k] = std::clamp(static_cast<int>(std::floor(10.0 * pile->grains[k].y / s.H)), 0, 9);
+
+    open_outlet(sys, s.W, s.L);
+    surfaces.push_back({0.0, free_surface(sys, s.W)});
+    snapshots.push_back({0.0, dots(sys)});
   }
-  const double phi = pile->packing_fraction();
-  double top_centre = 0.0;
-  for (const Grain& g : pile->grains) top_centre = std::max(top_centre, g.y);
-
-  Params p = silo_params(spec, s.e);
-  p.solver.coloured = s.coloured;
-  p.solver.latch_cycles = !s.no_latch;
-  p.solver.relax = s.relax;
-  p.solver.max_sweeps = s.cap;
-  System sys = load_pile(*pile, p);
-
-  // the settled pile carries its weight on the walls (with the run's law and solver)
-  const BalanceStats balance = static_balance(sys, 4, 100);
-  std::fprintf(stderr, "static balance: %.2e (windows of 100 steps), %.2e per step, largest speed %.1e\n",
-               balance.max_error, balance.max_step_error, balance.max_speed);
-  if (!(balance.max_error <= 1e-3))
-    return fail("the settled pile is not in balance: the walls carry its weight to " +
-                std::to_string(balance.max_error) + " > 1e-3 (not settled, or the solver not converged)");
-
-  // stripes: the band of initial height, H/10 each
-  std::vector<int> stripe(pile->grains.size());
-  for (std::size_t k = 0; k < pile->grains.size(); ++k)
-    stripe[k] = std::clamp(static_cast<int>(std::floor(10.0 * pile->grains[k].y / s.H)), 0, 9);
-
-  open_outlet(sys, s.W, s.L);
+  const double phi = open.phi;
+  const std::vector<int>& stripe = open.stripe;
+  const Params& p = sys.params();
   DischargeSpec ds;
   ds.L = s.L, ds.end = s.end, ds.clog_time = s.clog_time;
 
-  // what the observer keeps
   const double surface_every = 0.25, snapshot_every = 1.0;
-  std::vector<std::pair<double, std::vector<double>>> surfaces{{0.0, free_surface(sys, s.W)}};
-  std::vector<std::pair<double, std::vector<Dot>>> snapshots{{0.0, dots(sys)}};
-  std::vector<FieldWindow> windows;
-  for (double T : s.fields) windows.push_back(make_window(T, s.W, s.H + 2.0));
   const long surface_steps = std::lround(surface_every / s.dt),
              snapshot_steps = std::lround(snapshot_every / s.dt);
-  struct StepRow {
-    double t;
-    granular::contact::ContactStats stats;
-    std::size_t grains;
-  };
-  std::vector<StepRow> perfs;
-  long step = 0;
-  double progress_t = 0.0;
   bool broken = false;
   std::string broken_why;
   const auto t_start = std::chrono::steady_clock::now();
@@ -319,7 +505,21 @@ int main(int argc, char** argv) {
         }
     }
   };
-  const DischargeRun run = discharge(sys, s.W, ds, observe);
+  // checkpoints: after the first step past each multiple of checkpoint_every
+  double next_checkpoint = std::numeric_limits<double>::infinity();
+  if (s.checkpoint_every > 0)
+    next_checkpoint =
+        s.checkpoint_every * (std::floor((sys.time() - discharge_state.t_open) / s.checkpoint_every) + 1);
+  const std::string checkpoint_file = s.out + "/checkpoint.bin";
+  auto after_step = [&](const System& st, const DischargeState& ds_now) {
+    const double t = st.time() - ds_now.t_open;
+    if (!(t >= next_checkpoint - 0.5 * s.dt)) return;
+    while (next_checkpoint <= t + 0.5 * s.dt) next_checkpoint += s.checkpoint_every;
+    if (!write_checkpoint(checkpoint_file, parameters.resolved_text(), open, st, ds_now, kept))
+      std::fprintf(stderr, "\nsilo_discrete: warning: cannot write the checkpoint %s\n",
+                   checkpoint_file.c_str());
+  };
+  const DischargeRun run = discharge(sys, s.W, ds, observe, &discharge_state, after_step);
   std::fprintf(stderr, "\n");
   if (broken) return fail("the run failed: " + broken_why);
   if (run.end_reason == "escaped") {
@@ -510,10 +710,10 @@ int main(int argc, char** argv) {
                             {"qbar_grain_area_first_half", m.qbar_first_half * phi},
                             {"qbar_grain_area_second_half", m.qbar_second_half * phi},
                             {"packing_fraction", phi},
-                            {"highest_centre_t0", top_centre},
+                            {"highest_centre_t0", open.top_centre},
                             {"mean_free_surface_t0", mean_surface0},
                             {"seconds", run.seconds},
-                            {"deposition_seconds", cache_hit ? 0.0 : dep.seconds},
+                            {"deposition_seconds", open.cache_hit ? 0.0 : open.deposition_seconds},
                             {"steps", run.steps},
                             {"grain_steps_per_s", run.grain_steps / run.seconds},
                             {"mean_sweeps", run.mean_sweeps},
@@ -529,20 +729,21 @@ int main(int argc, char** argv) {
                             {"end_reason", run.end_reason},
                             {"t_end", run.t_end},
                             {"t_last_outflow", run.t_last_outflow},
-                            {"static_balance", balance.max_error},
-                            {"static_balance_per_step", balance.max_step_error},
-                            {"static_balance_max_speed", balance.max_speed},
+                            {"static_balance", open.balance.max_error},
+                            {"static_balance_per_step", open.balance.max_step_error},
+                            {"static_balance_max_speed", open.balance.max_speed},
                             {"units",
                              "lengths in d, times in sqrt(d/g), rates in d^2 per sqrt(d/g) (qbar: bulk area, "
                              "qbar_grain_area: the grains' own area), pressures in rho_grain g d"},
-                            {"cache", {{"file", cache_file}, {"hit", cache_hit}}},
+                            {"cache", {{"file", open.cache_file}, {"hit", open.cache_hit}}},
                             {"deposition",
-                             {{"deposited", dep.deposited},
-                              {"steps", dep.steps},
-                              {"time", dep.time},
-                              {"kinetic_energy_per_grain", dep.kinetic_energy},
-                              {"max_interpenetration", dep.max_interpenetration},
-                              {"from_cache", cache_hit}}},
+                             {{"deposited", open.deposited},
+                              {"steps", open.deposition_steps},
+                              {"time", open.deposition_time},
+                              {"kinetic_energy_per_grain", open.deposition_energy},
+                              {"max_interpenetration", open.deposition_overlap},
+                              {"from_cache", open.cache_hit}}},
+                            {"restarted_from", restart.empty() ? nlohmann::json() : nlohmann::json(restart)},
                             {"snapshots", snap_list},
                             {"fields", field_list},
                             {"parameters",

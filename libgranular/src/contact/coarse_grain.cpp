@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace granular::contact {
 
@@ -13,6 +14,21 @@ CoarseGrainer::CoarseGrainer(double x0, double y0, double cell, int nx, int ny, 
   const auto n = static_cast<std::size_t>(nx_) * ny_;
   for (auto* v : {&mass_, &mvx_, &mvy_, &mvxx_, &mvyy_, &mvxy_, &area_, &sxx_, &syy_, &sxy_})
     v->assign(n, 0.0);
+}
+
+void CoarseGrainer::save(StateWriter& w) const {
+  w.put(nx_), w.put(ny_), w.put(samples_);
+  for (const auto* v : {&mass_, &mvx_, &mvy_, &mvxx_, &mvyy_, &mvxy_, &area_, &sxx_, &syy_, &sxy_}) w.put(*v);
+}
+
+void CoarseGrainer::restore(StateReader& r) {
+  if (r.get<int>() != nx_ || r.get<int>() != ny_) throw std::runtime_error("coarse graining of another grid");
+  r.get(samples_);
+  const auto n = static_cast<std::size_t>(nx_) * ny_;
+  for (auto* v : {&mass_, &mvx_, &mvy_, &mvxx_, &mvyy_, &mvxy_, &area_, &sxx_, &syy_, &sxy_}) {
+    r.get(*v);
+    if (v->size() != n) throw std::runtime_error("coarse graining of another grid");
+  }
 }
 
 long CoarseGrainer::index(double x, double y) const {

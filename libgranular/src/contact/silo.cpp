@@ -261,16 +261,14 @@ BalanceStats static_balance(System& s, int windows, int window_steps) {
 }
 
 DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
-                       const std::function<void(const System&, double)>& observe) {
+                       const std::function<void(const System&, double)>& observe, DischargeState* state,
+                       const std::function<void(const System&, const DischargeState&)>& after_step) {
   using clock = std::chrono::steady_clock;
-  DischargeRun run;
+  DischargeState own;
+  DischargeState& st = state ? *state : own;
+  DischargeRun& run = st.run;
   const Disks& d = s.disks();
-  const double h = s.params().dt, t_open = s.time();
-  const double xc = W / 2;
-  double r_max = 0.0;
-  for (std::size_t k = 0; k < d.size(); ++k) r_max = std::max(r_max, d.r[k]);
-  // a grain resting over the outlet farther than a diameter from its edges needs an arch
-  const double span = std::max(spec.L / 2 - 2 * r_max, 0.0);
+  const double h = s.params().dt, xc = W / 2;
   auto sample = [&](double t) {
     double a = 0.0;
     std::size_t in = 0;
@@ -280,21 +278,31 @@ DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
     run.t.push_back(t), run.area.push_back(a), run.in_silo.push_back(in),
         run.removed.push_back(run.removed_total);
   };
-  run.grains = d.size();
-  sample(0.0);
-  run.V0 = run.area.front();
-  std::vector<double> frac{1.0}; // V/V0 at the samples
+  if (!st.started) {
+    st = DischargeState{};
+    st.started = true;
+    st.t_open = s.time();
+    for (std::size_t k = 0; k < d.size(); ++k) st.r_max = std::max(st.r_max, d.r[k]);
+    st.rebuilds_open = s.rebuilds();
+    run.grains = d.size();
+    sample(0.0);
+    run.V0 = run.area.front();
+    st.fraction = {1.0};
+  }
+  // a grain resting over the outlet farther than a diameter from its edges needs an arch
+  const double span = std::max(spec.L / 2 - 2 * st.r_max, 0.0);
   const auto every = std::max(1L, static_cast<long>(std::lround(spec.sample_every / h)));
-  const std::uint64_t rebuilds0 = s.rebuilds();
-  long sweeps = 0, caps = 0, latches = 0, contacts = 0;
-  double observer_seconds = 0.0, T0 = -1.0;
-  bool crossed = false; // V/V0 < 0.4 reached
+  const double seconds_before = run.seconds;
+  double observer_seconds = 0.0;
   const auto start = clock::now();
-  for (long step = 1;; ++step) {
+  const auto elapsed = [&] {
+    return seconds_before + std::chrono::duration<double>(clock::now() - start).count() - observer_seconds;
+  };
+  for (;;) {
     const ContactStats cs = s.step();
     run.grain_steps += static_cast<double>(d.size());
-    sweeps += cs.sweeps, caps += cs.cap_hit ? 1 : 0, latches += cs.latched ? 1 : 0;
-    contacts += static_cast<long>(cs.contacts);
+    st.sweeps += cs.sweeps, st.caps += cs.cap_hit ? 1 : 0, st.latches += cs.latched ? 1 : 0;
+    st.contacts += static_cast<long>(cs.contacts);
     run.max_sweeps = std::max(run.max_sweeps, cs.sweeps);
     run.max_interpenetration = std::max(run.max_interpenetration, cs.max_interpenetration);
     // a grain below the bottom that did not fall through the outlet went through a wall:
@@ -302,11 +310,11 @@ DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
     std::size_t escaped = 0;
     run.removed_total += s.remove_if([&](const Grain& g) {
       if (!(g.y < -spec.removal_depth)) return false;
-      escaped += std::abs(g.x - xc) > spec.L / 2 + 2 * r_max ? 1 : 0;
+      escaped += std::abs(g.x - xc) > spec.L / 2 + 2 * st.r_max ? 1 : 0;
       return true;
     });
-    ++run.steps;
-    const double t = s.time() - t_open;
+    const auto step = static_cast<long>(++run.steps);
+    const double t = s.time() - st.t_open;
     if (escaped > 0) {
       run.escaped = escaped;
       run.end_reason = "escaped";
@@ -317,54 +325,88 @@ DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
       observe(s, t);
       observer_seconds += std::chrono::duration<double>(clock::now() - o).count();
     }
-    if (step % every != 0) continue;
-    sample(t);
-    const double v = run.area.back() / run.V0;
-    frac.push_back(v);
-    crossed = crossed || v < 0.4;
-    if (crossed && T0 < 0.0) {
-      const DischargeMeasures m = measure_discharge(run.t, frac, 1.0);
-      if (std::isfinite(m.T0)) T0 = m.T0;
+    if (step % every == 0) {
+      sample(t);
+      const double v = run.area.back() / run.V0;
+      st.fraction.push_back(v);
+      st.crossed = st.crossed || v < 0.4;
+      if (st.crossed && st.T0 < 0.0) {
+        const DischargeMeasures m = measure_discharge(run.t, st.fraction, 1.0);
+        if (std::isfinite(m.T0)) st.T0 = m.T0;
+      }
+      if (run.in_silo.back() == 0) {
+        run.end_reason = "empty";
+        break;
+      }
+      if (t - run.t_last_outflow >= spec.clog_time) {
+        bool arch = false;
+        for (std::size_t k = 0; k < d.size() && !arch; ++k)
+          arch = d.y[k] >= 0.0 && std::abs(d.x[k] - xc) < span;
+        run.clogged = arch;
+        run.end_reason = arch ? "clogged" : "stopped";
+        break;
+      }
+      if (spec.end > 0.0 && t >= spec.end - 0.5 * h) {
+        run.end_reason = "end time";
+        break;
+      }
+      if (spec.end <= 0.0 && st.T0 > 0.0 && t >= spec.tail * st.T0 - 0.5 * h) {
+        run.end_reason = "tail";
+        break;
+      }
+      if (v < spec.stop_below) {
+        run.end_reason = "stop below";
+        break;
+      }
+      if (t >= spec.max_time) {
+        run.end_reason = "max time";
+        break;
+      }
     }
-    if (run.in_silo.back() == 0) {
-      run.end_reason = "empty";
-      break;
-    }
-    if (t - run.t_last_outflow >= spec.clog_time) {
-      bool arch = false;
-      for (std::size_t k = 0; k < d.size() && !arch; ++k)
-        arch = d.y[k] >= 0.0 && std::abs(d.x[k] - xc) < span;
-      run.clogged = arch;
-      run.end_reason = arch ? "clogged" : "stopped";
-      break;
-    }
-    if (spec.end > 0.0 && t >= spec.end - 0.5 * h) {
-      run.end_reason = "end time";
-      break;
-    }
-    if (spec.end <= 0.0 && T0 > 0.0 && t >= spec.tail * T0 - 0.5 * h) {
-      run.end_reason = "tail";
-      break;
-    }
-    if (v < spec.stop_below) {
-      run.end_reason = "stop below";
-      break;
-    }
-    if (t >= spec.max_time) {
-      run.end_reason = "max time";
-      break;
+    if (after_step) {
+      const auto o = clock::now();
+      run.seconds = elapsed();
+      after_step(s, st);
+      observer_seconds += std::chrono::duration<double>(clock::now() - o).count();
     }
   }
-  run.seconds = std::chrono::duration<double>(clock::now() - start).count() - observer_seconds;
+  run.seconds = elapsed();
   run.t_end = run.t.back();
   run.in_domain = d.size();
-  run.rebuilds = s.rebuilds() - rebuilds0;
+  run.rebuilds = s.rebuilds() - st.rebuilds_open;
   const auto steps = static_cast<double>(std::max<std::uint64_t>(run.steps, 1));
-  run.mean_sweeps = static_cast<double>(sweeps) / steps;
-  run.cap_hit_fraction = static_cast<double>(caps) / steps;
-  run.latched_fraction = static_cast<double>(latches) / steps;
-  run.mean_contacts = static_cast<double>(contacts) / steps;
+  run.mean_sweeps = static_cast<double>(st.sweeps) / steps;
+  run.cap_hit_fraction = static_cast<double>(st.caps) / steps;
+  run.latched_fraction = static_cast<double>(st.latches) / steps;
+  run.mean_contacts = static_cast<double>(st.contacts) / steps;
   return run;
+}
+
+void DischargeState::save(StateWriter& w) const {
+  w.put(run.t), w.put(run.area), w.put(run.in_silo), w.put(run.removed);
+  w.put(run.V0), w.put(run.grains), w.put(run.removed_total), w.put(run.t_last_outflow);
+  w.put(run.steps), w.put(run.seconds), w.put(run.grain_steps);
+  w.put(run.max_sweeps), w.put(run.max_interpenetration);
+  w.put(fraction), w.put(t_open), w.put(r_max), w.put(rebuilds_open);
+  w.put(sweeps), w.put(caps), w.put(latches), w.put(contacts);
+  w.put(T0), w.put(crossed), w.put(started);
+}
+
+DischargeState DischargeState::load(StateReader& r) {
+  DischargeState st;
+  DischargeRun& run = st.run;
+  r.get(run.t), r.get(run.area), r.get(run.in_silo), r.get(run.removed);
+  r.get(run.V0), r.get(run.grains), r.get(run.removed_total), r.get(run.t_last_outflow);
+  r.get(run.steps), r.get(run.seconds), r.get(run.grain_steps);
+  r.get(run.max_sweeps), r.get(run.max_interpenetration);
+  r.get(st.fraction), r.get(st.t_open), r.get(st.r_max), r.get(st.rebuilds_open);
+  r.get(st.sweeps), r.get(st.caps), r.get(st.latches), r.get(st.contacts);
+  r.get(st.T0), r.get(st.crossed), r.get(st.started);
+  const std::size_t n = run.t.size();
+  if (!st.started || n == 0 || run.area.size() != n || run.in_silo.size() != n || run.removed.size() != n ||
+      st.fraction.size() != n)
+    throw std::runtime_error("an inconsistent discharge state");
+  return st;
 }
 
 std::string pile_cache_name(const PileSpec& sp) {

@@ -59,6 +59,10 @@ public:
   /// divided, so this is what a grainer of side n cell gives on that square, not a mean of
   /// the small squares' averages.
   CoarseCell average(int i, int j, int n) const;
+  /// The sums so far, for a checkpoint; `restore` reads them into a grainer made with the
+  /// same layout (std::runtime_error otherwise).
+  void save(StateWriter& w) const;
+  void restore(StateReader& r);
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   double cell() const { return cell_; }

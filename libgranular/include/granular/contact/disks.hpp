@@ -58,6 +58,9 @@ struct Disks {
   template <class F> void for_each_array(F&& f) {
     f(x), f(y), f(phi), f(vx), f(vy), f(omega), f(r), f(m), f(inv_m), f(inv_I), f(id);
   }
+  template <class F> void for_each_array(F&& f) const {
+    f(x), f(y), f(phi), f(vx), f(vy), f(omega), f(r), f(m), f(inv_m), f(inv_I), f(id);
+  }
 };
 
 } // namespace granular::contact

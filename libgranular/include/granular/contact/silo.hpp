@@ -213,11 +213,35 @@ struct DischargeRun {
   std::uint64_t rebuilds = 0;    ///< detection rebuilds during the discharge
 };
 
+/// What a discharge carries from step to step. Saved with the System (System::save) after
+/// a step, it continues the run to the same bits: discharge() given a started state resumes
+/// it instead of opening a new curve.
+struct DischargeState {
+  DischargeRun run;                ///< the curve and the counters so far (seconds: of the steps so far)
+  std::vector<double> fraction;    ///< V/V0 at the samples
+  double t_open = 0.0;             ///< the System's time at the opening
+  double r_max = 0.0;              ///< the largest radius at the opening
+  std::uint64_t rebuilds_open = 0; ///< the System's rebuilds at the opening
+  long sweeps = 0, caps = 0, latches = 0, contacts = 0;
+  double T0 = -1.0;     ///< once V/V0 has crossed 0.4 (else < 0)
+  bool crossed = false; ///< V/V0 < 0.4 reached
+  bool started = false; ///< false: discharge() starts a new curve
+
+  void save(StateWriter& w) const;
+  /// throws std::runtime_error on a truncated or inconsistent state
+  static DischargeState load(StateReader& r);
+};
+
 /// Run the discharge of an opened silo of width W: step, remove the grains below the outlet,
 /// sample V(t), stop per `spec`. `observe(s, t)` is called after every step (outputs,
-/// progress); its time is not counted in `seconds`.
+/// progress); its time is not counted in `seconds`. With `state`, the run's state lives
+/// there (resumed when it has started), and `after_step(s, state)` is called after every
+/// step that does not end the run, the state then complete (a checkpoint's moment; its time
+/// not counted either).
 DischargeRun discharge(System& s, double W, const DischargeSpec& spec,
-                       const std::function<void(const System&, double)>& observe = {});
+                       const std::function<void(const System&, double)>& observe = {},
+                       DischargeState* state = nullptr,
+                       const std::function<void(const System&, const DischargeState&)>& after_step = {});
 
 /// The cache file name of a spec: pile_W.._H.._p.._seed.._mu.._dt.._alert...bin
 std::string pile_cache_name(const PileSpec& spec);

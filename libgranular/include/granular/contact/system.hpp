@@ -34,6 +34,7 @@
 #include "granular/contact/detection.hpp"
 #include "granular/contact/disks.hpp"
 #include "granular/contact/solver.hpp"
+#include "granular/contact/state_io.hpp"
 #include "granular/contact/walls.hpp"
 
 #include <cstddef>
@@ -136,6 +137,14 @@ public:
   /// The statistics of the last step (what step() returned): for observers of a run that
   /// steps the System itself (discharge's).
   const ContactStats& last_stats() const { return last_; }
+
+  /// Write the whole state: parameters, disks in their current order, walls, the candidate
+  /// list with its geometry, impulses and colours, the detection's reference positions,
+  /// time and step count. A System read back from it (load) steps on to the same bits as
+  /// this one (contact/system_state.cpp).
+  void save(StateWriter& w) const;
+  /// The System `save` wrote; throws std::runtime_error on a truncated or inconsistent state.
+  static System load(StateReader& r);
 
   /// sum 1/2 m v^2 + 1/2 I omega^2
   double kinetic_energy() const;

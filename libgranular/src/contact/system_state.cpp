@@ -1,0 +1,61 @@
+// A System's whole state, written and read back for checkpoints (contact/system.hpp).
+//
+// What a continuation to the same bits needs, beyond the disks and walls: the candidate
+// list in its current order (a rebuild would sort the grains anew and visit the contacts
+// in another order), the positions of the last rebuild (when the next one happens), the
+// step count (the shuffle's seed) and the flags. The colours are made again: the greedy
+// colouring of a list already in colour order gives each contact its colour back (a
+// contact's colour is the lowest its grains' earlier contacts leave free, and those of
+// every lower colour come before it). The detector and the solver's buffers are scratch,
+// rebuilt or overwritten before use.
+#include "granular/contact/system.hpp"
+
+#include <stdexcept>
+
+namespace granular::contact {
+namespace {
+constexpr std::uint64_t state_version = 1;
+}
+
+void System::save(StateWriter& w) const {
+  w.put(state_version);
+  w.put(params_);
+  disks_.for_each_array([&](const auto& v) { w.put(v); });
+  w.put(walls_), w.put(walls_ref_), w.put(wall_v_);
+  w.put(contacts_);
+  w.put(x_ref_), w.put(y_ref_);
+  w.put(need_rebuild_);
+  w.put(index_);
+  w.put(time_), w.put(steps_), w.put(rebuilds_);
+  w.put(last_);
+  w.put(next_id_);
+}
+
+System System::load(StateReader& r) {
+  if (r.get<std::uint64_t>() != state_version)
+    throw std::runtime_error("a contact System of another version");
+  System s(r.get<Params>());
+  s.disks_.for_each_array([&](auto& v) { r.get(v); });
+  const std::size_t n = s.disks_.size();
+  bool same = true;
+  s.disks_.for_each_array([&](const auto& v) { same = same && v.size() == n; });
+  r.get(s.walls_), r.get(s.walls_ref_), r.get(s.wall_v_);
+  r.get(s.contacts_);
+  r.get(s.x_ref_), r.get(s.y_ref_);
+  r.get(s.need_rebuild_);
+  s.colouring_stale_ = true;
+  r.get(s.index_);
+  r.get(s.time_), r.get(s.steps_), r.get(s.rebuilds_);
+  r.get(s.last_);
+  r.get(s.next_id_);
+  // what the steps index must be in range: a damaged file is refused, not read out of bounds
+  same = same && s.wall_v_.size() == s.walls_.size() && s.walls_ref_.size() == s.walls_.size();
+  same = same && (s.need_rebuild_ || (s.x_ref_.size() == n && s.y_ref_.size() == n));
+  for (const Contact& c : s.contacts_)
+    same = same && c.i < n && (c.is_wall() ? c.wall < s.walls_.size() && c.j == n + c.wall : c.j < n);
+  for (std::uint32_t k : s.index_) same = same && (k == none || k < n);
+  if (!same) throw std::runtime_error("an inconsistent contact System");
+  return s;
+}
+
+} // namespace granular::contact
