@@ -32,7 +32,13 @@ and OUT/beverloo.png: Qbar against L/d with the fit. Exit 1 on bad options (one 
 the first alone so that the settled pile it deposits is cached (OUT/cache) for the others.
 A clogged run is marked and left out. Qbar is fitted twice: counted in bulk area (grain
 area over the packing fraction, the continuum's measure: C, k) and in grain area
-(C_grain_area, k_grain_area). The friction law and walls options do not apply to it.
+(C_grain_area, k_grain_area). --dt and --cap set its time step and sweeps per step (the
+program's defaults, 1e-3 and 1000, converge at W = 30 d; W = 90 d needs 2e-3 and 20000,
+docs/silo_discrete.md). Each run records its solver's figures (mean_sweeps,
+cap_hit_fraction, max_interpenetration) and whether it is converged in the issue's sense
+(the cap hit on less than 1 % of the steps, no overlap above 1e-3 d); a run that is not is
+named on the terminal and counted in the JSON (unconverged_runs), and still fitted. The
+friction law and walls options do not apply to it.
 """
 import argparse
 import concurrent.futures
@@ -51,6 +57,8 @@ def options():
     p.add_argument("--W", type=float, default=90.0)
     p.add_argument("--H", type=float, default=90.0)
     p.add_argument("--discrete", action="store_true")
+    p.add_argument("--dt", type=float, default=0.0, help="discrete: time step (0: the program's)")
+    p.add_argument("--cap", type=int, default=0, help="discrete: sweeps per step at most (0: the program's)")
     p.add_argument("--mu-s", type=float, default=0.32)
     p.add_argument("--dmu", type=float, default=0.28)
     p.add_argument("--mix", default="arithmetic")
@@ -67,6 +75,8 @@ def options():
         bad = "--outlets %s: must be widths in d separated by commas" % a.outlets
     if a.jobs < 1:
         bad = "--jobs %d: must be at least 1" % a.jobs
+    elif (a.dt or a.cap) and not a.discrete:
+        bad = "--dt and --cap are the discrete silo's (with --discrete)"
     elif a.mix not in ("arithmetic", "harmonic"):
         bad = "--mix %s: must be arithmetic or harmonic" % a.mix
     elif a.walls not in ("no-slip", "free-slip", "free-slip-sides"):
@@ -87,8 +97,13 @@ def program(a):
 
 def command(a, L):
     if a.discrete:
-        return [program(a), "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--fields", "",
-                "--cache", os.path.join(a.out, "cache"), "--out", run_dir(a, L)]
+        c = [program(a), "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--fields", "",
+             "--cache", os.path.join(a.out, "cache"), "--out", run_dir(a, L)]
+        if a.dt:
+            c += ["--dt", repr(a.dt)]
+        if a.cap:
+            c += ["--cap", str(a.cap)]
+        return c
     return [a.silo, "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--mu-s", repr(a.mu_s), "--dmu",
             repr(a.dmu), "--mix", a.mix, "--walls", a.walls, "--maxlevel", str(a.maxlevel), "--end-T0", "1",
             "--fields", "", "--profiles", "10", "--quiet", "--out", run_dir(a, L)]
@@ -129,7 +144,10 @@ def run_one(a, L):
            "seconds": s["seconds"], "steps": s["steps"], "failed": False}
     if a.discrete:
         run.update({"qbar_grain_area": s["qbar_grain_area"], "clogged": clogged,
-                    "packing_fraction": s["packing_fraction"]})
+                    "packing_fraction": s["packing_fraction"], "mean_sweeps": s["mean_sweeps"],
+                    "cap_hit_fraction": s["cap_hit_fraction"],
+                    "max_interpenetration": s["max_interpenetration"],
+                    "converged": s["cap_hit_fraction"] < 0.01 and s["max_interpenetration"] <= 1e-3})
     else:
         run["mean_leaves"] = s["mean_leaves"]
     return run
@@ -215,6 +233,10 @@ def main():
                  r["qbar_second_half"] or float("nan"),
                  "  CLOGGED" if r.get("clogged") else "" if r["steady"] else "  NOT STEADY",
                  r["evacuated_fraction"] or float("nan"), r["seconds"]), flush=True)
+        if a.discrete and not r["converged"]:
+            print("beverloo: L = %6.3f  NOT CONVERGED: cap hit on %.2f %% of the steps, largest overlap %.2e d "
+                  "(asked: under 1 %%, at most 1e-3 d; raise --cap or lower --dt)"
+                  % (r["L"], 100 * r["cap_hit_fraction"], r["max_interpenetration"]), flush=True)
 
     if a.discrete:  # the first run alone: it deposits the pile the others start from
         report(run_one(a, outlets.pop(0)))
@@ -234,7 +256,10 @@ def main():
             result.update({"C_grain_area": C, "k_grain_area": k, "C_grain_area_error": Ce,
                            "k_grain_area_error": ke, "rms_residual_grain_area": rms})
     if a.discrete:
-        result.update({"discrete": True, "fitted_runs": len(steady), "W": a.W, "H": a.H, "runs": runs})
+        result.update({"discrete": True, "fitted_runs": len(steady), "W": a.W, "H": a.H,
+                       "dt": a.dt or None, "cap": a.cap or None,
+                       "unconverged_runs": sum(1 for r in runs if not r["failed"] and not r["converged"]),
+                       "runs": runs})
     else:
         result.update({"discrete": False, "fitted_runs": len(steady), "W": a.W, "H": a.H, "mu_s": a.mu_s,
                        "dmu": a.dmu, "mix": a.mix, "walls": a.walls, "maxlevel": a.maxlevel,
