@@ -48,8 +48,7 @@ inline double relax_contact(std::vector<SolverBody>& bodies, Contact& c, const S
   // local velocities without this contact's own impulse (W is diagonal for disks)
   const double bn = un - c.wn * c.pn;
   const double bt = ut - c.wt * c.pt;
-  const double e_now = c.en;
-  const double g_hat = c.gap + law.h * (1.0 - law.theta) * c.un0 + law.h * (1.0 - law.theta * e_now) * bn;
+  const double g_hat = c.g_rest + c.g_slope * bn;
   double pn = 0.0, pt = 0.0;
   if (g_hat <= 0.0 || (latched && c.pn > 0.0)) {
     pn = std::max(0.0, (c.target - bn) * c.wn_inv);

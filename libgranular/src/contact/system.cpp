@@ -185,6 +185,9 @@ ContactStats System::step() {
     // the law's target (contact/solver.hpp); c.pn is still the previous step's impulse
     c.en = c.un0 < 0.0 && c.pn == 0.0 ? p.e : 0.0;
     c.target = -c.en * c.un0;
+    // the predicted gap's parts (solver.hpp), summed in the order of its formula
+    c.g_rest = c.gap + h * (1.0 - theta) * c.un0;
+    c.g_slope = h * (1.0 - theta * c.en);
   });
 
   // 4. the contact problem

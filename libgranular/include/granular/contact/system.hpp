@@ -139,8 +139,8 @@ public:
   const ContactStats& last_stats() const { return last_; }
 
   /// Write the whole state: parameters, disks in their current order, walls, the candidate
-  /// list with its geometry, impulses and colours, the detection's reference positions,
-  /// time and step count. A System read back from it (load) steps on to the same bits as
+  /// list in its order with its geometry and impulses, the detection's reference
+  /// positions, time and step count. A System read back from it (load) steps on to the same bits as
   /// this one (contact/system_state.cpp).
   void save(StateWriter& w) const;
   /// The System `save` wrote; throws std::runtime_error on a truncated or inconsistent state.
