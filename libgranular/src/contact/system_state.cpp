@@ -15,10 +15,14 @@
 namespace granular::contact {
 namespace {
 constexpr std::uint64_t state_version = 1;
-}
+/// the sizes of the records written as bytes: a build whose records differ refuses the state
+constexpr std::uint64_t record_sizes[] = {sizeof(Params), sizeof(Segment), sizeof(WallVelocity),
+                                          sizeof(Contact), sizeof(ContactStats)};
+} // namespace
 
 void System::save(StateWriter& w) const {
   w.put(state_version);
+  for (const std::uint64_t size : record_sizes) w.put(size);
   w.put(params_);
   disks_.for_each_array([&](const auto& v) { w.put(v); });
   w.put(walls_), w.put(walls_ref_), w.put(wall_v_);
@@ -34,6 +38,9 @@ void System::save(StateWriter& w) const {
 System System::load(StateReader& r) {
   if (r.get<std::uint64_t>() != state_version)
     throw std::runtime_error("a contact System of another version");
+  for (const std::uint64_t size : record_sizes)
+    if (r.get<std::uint64_t>() != size)
+      throw std::runtime_error("a contact System of another build's records");
   System s(r.get<Params>());
   s.disks_.for_each_array([&](auto& v) { r.get(v); });
   const std::size_t n = s.disks_.size();
