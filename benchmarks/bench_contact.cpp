@@ -12,8 +12,9 @@
 // until at rest). Not timed. With --cache DIR the settled piles are kept in DIR (the silo
 // program's cache files, granular/contact/silo.hpp) and read back by later runs.
 // Timed, with the silo's law (e = 0.5, dt = 1e-3, relative impulse change <= 1e-4 checked
-// every 10 sweeps, cap 1000 sweeps), each with sequential and with coloured sweeps
-// (SolverParams::coloured):
+// every 10 sweeps, cap 1000 sweeps), each with sequential sweeps, coloured ones
+// (SolverParams::coloured, `_coloured`) and coloured ones in 2 strips of grains
+// (SolverParams::strips, `_strips2`, the silo program's default):
 //   pile_W..   `steps` steps (default 2000) of the settled pile;
 //   silo_W..   the outlet L = 14.0625 d opened, the first T time units of the discharge
 //              (default 5: 5000 steps), grains removed below the outlet.
@@ -50,6 +51,7 @@ struct Result {
   std::uint64_t steps;
   double seconds, mean_sweeps, cap_hit_fraction, max_interpenetration, grain_steps, prep_seconds;
   bool coloured;
+  int strips;
   int threads;
 };
 
@@ -59,17 +61,24 @@ struct Setup {
   std::ptrdiff_t parallel_min = Params{}.parallel_min;
 };
 
+/// The sweep of a case: sequential, or coloured in `strips` strips (0: one group).
+struct Sweep {
+  bool coloured;
+  int strips;
+};
+
 /// The pile in its closed silo with the silo's law, the sweep and the parallel threshold.
-System loaded(const Pile& pile, const PileSpec& spec, const Setup& setup, bool coloured) {
+System loaded(const Pile& pile, const PileSpec& spec, const Setup& setup, Sweep sweep) {
   Params p = silo_params(spec, 0.5);
-  p.solver.coloured = coloured;
+  p.solver.coloured = sweep.coloured;
+  p.solver.strips = sweep.strips;
   p.parallel_min = setup.parallel_min;
   return load_pile(pile, p);
 }
 
 Result pile_case(const std::string& name, const Pile& pile, const PileSpec& spec, const Setup& setup,
-                 bool coloured, double prep_seconds) {
-  System s = loaded(pile, spec, setup, coloured);
+                 Sweep sweep, double prep_seconds) {
+  System s = loaded(pile, spec, setup, sweep);
   long sweeps = 0, contacts = 0;
   int caps = 0;
   double pen = 0;
@@ -93,22 +102,33 @@ Result pile_case(const std::string& name, const Pile& pile, const PileSpec& spec
           pen,
           static_cast<double>(s.disks().size()) * n,
           prep_seconds,
-          coloured,
+          sweep.coloured,
+          sweep.strips,
           omp_get_max_threads()};
 }
 
 Result silo_case(const std::string& name, const Pile& pile, const PileSpec& spec, const Setup& setup,
-                 bool coloured, double prep_seconds) {
-  System s = loaded(pile, spec, setup, coloured);
+                 Sweep sweep, double prep_seconds) {
+  System s = loaded(pile, spec, setup, sweep);
   DischargeSpec d;
   d.L = 14.0625;
   d.end = setup.discharge_time;
   open_outlet(s, spec.W, d.L);
   const std::size_t grains = s.disks().size();
   const DischargeRun r = discharge(s, spec.W, d);
-  return {name,          grains,        r.mean_contacts,    r.steps,
-          r.seconds,     r.mean_sweeps, r.cap_hit_fraction, r.max_interpenetration,
-          r.grain_steps, prep_seconds,  coloured,           omp_get_max_threads()};
+  return {name,
+          grains,
+          r.mean_contacts,
+          r.steps,
+          r.seconds,
+          r.mean_sweeps,
+          r.cap_hit_fraction,
+          r.max_interpenetration,
+          r.grain_steps,
+          prep_seconds,
+          sweep.coloured,
+          sweep.strips,
+          omp_get_max_threads()};
 }
 
 } // namespace
@@ -159,10 +179,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bench_contact: cannot write %s\n", cached.c_str());
     }
     const Pile& pile = *read;
-    for (const bool coloured : {false, true}) {
-      const std::string sweep = coloured ? "_coloured" : "";
-      for (const Result& r : {pile_case("pile_W" + w + sweep, pile, spec, setup, coloured, dep.seconds),
-                              silo_case("silo_W" + w + sweep, pile, spec, setup, coloured, dep.seconds)}) {
+    for (const Sweep sweep : {Sweep{false, 0}, Sweep{true, 0}, Sweep{true, 2}}) {
+      const std::string tag = !sweep.coloured ? "" : sweep.strips == 0 ? "_coloured" : "_strips2";
+      for (const Result& r : {pile_case("pile_W" + w + tag, pile, spec, setup, sweep, dep.seconds),
+                              silo_case("silo_W" + w + tag, pile, spec, setup, sweep, dep.seconds)}) {
         std::printf("%-20s %7zu %9.0f %7llu %8.3f %8.1f %9.4f %10.2e %14.4g %7d%s\n", r.name.c_str(),
                     r.grains, r.contacts, static_cast<unsigned long long>(r.steps), r.seconds, r.mean_sweeps,
                     r.cap_hit_fraction, r.max_interpenetration, r.grain_steps / r.seconds, r.threads,
@@ -185,6 +205,7 @@ int main(int argc, char** argv) {
                           {"cap_hit_fraction", r.cap_hit_fraction},
                           {"max_interpenetration", r.max_interpenetration},
                           {"coloured", r.coloured},
+                          {"strips", r.strips},
                           {"tol", 1e-4},
                           {"dt", 1e-3},
                           {"preparation_seconds", r.prep_seconds},

@@ -26,6 +26,8 @@
 // (the System, the discharge's state and the outputs gathered so far, written beside and
 // renamed); --restart continues it to the same bits as the run straight through, with the
 // checkpoint's parameters (end, threads, out, cache and checkpoint_every may change).
+// --set strips=N (2 by default): the coloured sweep in N vertical strips of grains, swept at
+// once by the threads (granular/contact/solver.hpp, "Strips"); 0: one group of colours.
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
 // --threads threads once there are Params::parallel_min of them; the same bits for any
@@ -99,6 +101,7 @@ struct Settings {
   int threads = 1;
   bool coloured = true;  ///< coloured Gauss-Seidel sweeps, parallel over each colour
   bool no_latch = false; ///< let cycling solves run to the cap (SolverParams::latch_cycles off)
+  int strips = 2;        ///< coloured sweeps in this many strips of grains (SolverParams::strips)
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
   std::vector<double> fields = {1.0, 10.0};
@@ -316,6 +319,8 @@ int main(int argc, char** argv) {
   parameters.whole("threads", s.threads, {1.0, 1024.0, false, false, "a whole number in [1, 1024]"});
   parameters.toggle("coloured", s.coloured);
   parameters.toggle("no_latch", s.no_latch);
+  parameters.whole("strips", s.strips,
+                   {0.0, 8.0, false, false, "a whole number of strips in [0, 8] (0: none)"});
   parameters.number("relax", s.relax, {0.0, 2.0, true, true, "a relaxation factor in (0, 2)"});
   parameters.whole("cap", s.cap, {1.0, 1e7, false, false, "a whole number of sweeps in [1, 1e7]"});
   parameters.times("fields", s.fields);
@@ -450,6 +455,7 @@ int main(int argc, char** argv) {
     p.solver.latch_cycles = !s.no_latch;
     p.solver.relax = s.relax;
     p.solver.max_sweeps = s.cap;
+    p.solver.strips = s.strips;
     sys = load_pile(*pile, p);
 
     // the settled pile carries its weight on the walls (with the run's law and solver)
@@ -765,6 +771,7 @@ int main(int argc, char** argv) {
                               {"theta", p.theta},
                               {"threads", s.threads},
                               {"coloured", s.coloured},
+                              {"strips", s.coloured ? s.strips : 0},
                               {"latch_cycles", !s.no_latch},
                               {"relax", s.relax},
                               {"fields", s.fields},

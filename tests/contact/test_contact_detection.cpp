@@ -135,12 +135,13 @@ TEST(ContactDetection, SpaceOrderKeepsIds) {
 }
 
 /// A box with a settling polydisperse pile of n disks.
-System pile(int n, std::ptrdiff_t parallel_min, bool coloured = false) {
+System pile(int n, std::ptrdiff_t parallel_min, bool coloured = false, int strips = 0) {
   Params p;
   p.dt = 1e-3;
   p.parallel_min = parallel_min;
   p.solver.shuffle = true;
   p.solver.coloured = coloured;
+  p.solver.strips = strips;
   System s(p);
   const double W = 30;
   s.add_wall(Segment{0, 0, W, 0});
@@ -192,12 +193,15 @@ TEST(ContactDetection, RemoveIfDropsGrainsAndTheirContacts) {
 
 // 700 disks falling into a 30 d wide box, 1500 steps with rebuilds, shuffled sweeps and a
 // removal at step 1000, every loop parallel (parallel_min = 1): positions, velocities and
-// impulses identical to the bit with 1 and 2 threads.
+// impulses identical to the bit with 1 and 2 threads, for the sequential sweep, the
+// coloured one, and the coloured one in 2 and 3 strips (3 strips on 2 threads: a thread
+// takes two).
 TEST(ContactDetection, OneAndTwoThreadsBitwiseIdentical) {
-  for (const bool coloured : {false, true}) {
-    auto run = [coloured](int threads) {
+  for (const int strips : {-1, 0, 2, 3}) {
+    const bool coloured = strips >= 0;
+    auto run = [coloured, strips](int threads) {
       omp_set_num_threads(threads);
-      System s = pile(700, 1, coloured);
+      System s = pile(700, 1, coloured, std::max(strips, 0));
       for (int k = 0; k < 1500; ++k) {
         s.step();
         if (k == 1000) s.remove_if([](const Grain& g) { return g.x < 3; });
@@ -215,8 +219,8 @@ TEST(ContactDetection, OneAndTwoThreadsBitwiseIdentical) {
     const auto one = run(1);
     const auto two = run(2);
     omp_set_num_threads(max_threads);
-    ASSERT_EQ(one.size(), two.size()) << "coloured " << coloured;
-    EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0) << "coloured " << coloured;
+    ASSERT_EQ(one.size(), two.size()) << "strips " << strips;
+    EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0) << "strips " << strips;
     EXPECT_GT(one.back(), 5.0); // rebuilds happened
   }
 }
@@ -261,12 +265,63 @@ TEST(ContactDetection, ColouringSeparatesGrains) {
   RecordProperty("most_candidates_of_a_grain", most);
 }
 
+// The same pile coloured in 3 strips of grains (by x): each contact in one colour of one
+// group, no grain twice in a colour; the strips' groups hold the contacts whose grains lie
+// in their strip, and no grain of one strip's group appears in another's, so that the
+// strips can be swept at once; the interface's group holds the rest (grains of two strips).
+TEST(ContactDetection, StripsSeparateGrains) {
+  System s = pile(700, 2048);
+  for (int k = 0; k < 1500; ++k) s.step();
+  const auto& contacts = s.contacts();
+  const Disks& d = s.disks();
+  const std::size_t n = d.size();
+  std::vector<std::uint8_t> strip_of(n);
+  for (std::size_t k = 0; k < n; ++k) strip_of[k] = static_cast<std::uint8_t>(std::min(2.0, d.x[k] / 10.0));
+  Colouring colouring;
+  colouring.build(contacts, n, strip_of, 3);
+  ASSERT_EQ(colouring.groups.size(), 5u);
+  ASSERT_EQ(colouring.groups.front(), 0u);
+  ASSERT_EQ(colouring.groups.back(), colouring.colours());
+  std::vector<int> seen(contacts.size(), 0), group_of_grain(n, -1);
+  std::size_t interface = 0;
+  for (int g = 0; g < 4; ++g)
+    for (std::uint32_t q = colouring.groups[g]; q < colouring.groups[g + 1]; ++q) {
+      std::set<std::uint32_t> grains;
+      for (std::uint32_t m = colouring.start[q]; m < colouring.start[q + 1]; ++m) {
+        const std::uint32_t k = colouring.order[m];
+        ++seen[k];
+        const Contact& c = contacts[k];
+        EXPECT_TRUE(grains.insert(c.i).second) << "colour " << q << ": grain " << c.i << " twice";
+        if (!c.is_wall()) {
+          EXPECT_TRUE(grains.insert(c.j).second) << "colour " << q << ": grain " << c.j << " twice";
+        }
+        const bool crosses = !c.is_wall() && strip_of[c.i] != strip_of[c.j];
+        if (g == 3) {
+          EXPECT_TRUE(crosses) << "contact " << k << " in the interface's group";
+          ++interface;
+          continue;
+        }
+        EXPECT_FALSE(crosses) << "contact " << k << " in strip " << g;
+        EXPECT_EQ(strip_of[c.i], g);
+        for (const std::uint32_t grain : {c.i, c.j}) {
+          if (c.is_wall() && grain == c.j) continue;
+          EXPECT_TRUE(group_of_grain[grain] < 0 || group_of_grain[grain] == g) << "grain " << grain;
+          group_of_grain[grain] = g;
+        }
+      }
+    }
+  for (std::size_t k = 0; k < contacts.size(); ++k) EXPECT_EQ(seen[k], 1) << "contact " << k;
+  EXPECT_GT(interface, 0u);
+  RecordProperty("interface_contacts", static_cast<int>(interface));
+}
+
 // A settled 400-disk pile, shuffled sweeps: after 2000 steps, 200 more steps with a
 // rebuild forced at each one (sort, cells, candidates, warm start by key) make no heap
 // allocation at all.
 TEST(ContactDetection, StepsAllocateNothing) {
-  for (const bool coloured : {false, true}) {
-    System s = pile(400, 2048, coloured);
+  for (const int strips : {-1, 0, 2}) {
+    const bool coloured = strips >= 0;
+    System s = pile(400, 2048, coloured, std::max(strips, 0));
     for (int k = 0; k < 2000; ++k) s.step();
     for (int k = 0; k < 5; ++k) s.invalidate(), s.step(); // grow the scratch to the settled pile's size
     const long before = allocations.load();
@@ -276,7 +331,7 @@ TEST(ContactDetection, StepsAllocateNothing) {
       rebuilt += s.step().rebuilt ? 1 : 0;
     }
     const long during = allocations.load() - before;
-    EXPECT_EQ(during, 0) << "coloured " << coloured;
+    EXPECT_EQ(during, 0) << "strips " << strips;
     EXPECT_EQ(rebuilt, 200u);
   }
 }

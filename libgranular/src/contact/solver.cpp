@@ -82,39 +82,62 @@ void count_active(ContactStats& st, const std::vector<Contact>& contacts) {
 } // namespace
 
 void Colouring::build(const std::vector<Contact>& contacts, std::size_t grains) {
+  build(contacts, grains, {}, 0);
+}
+
+void Colouring::build(const std::vector<Contact>& contacts, std::size_t grains,
+                      const std::vector<std::uint8_t>& strip_of, int strips) {
   const std::size_t nc = contacts.size();
-  // the colours each grain's contacts have taken, one bit per colour
+  const int nstrips = strip_of.empty() ? 0 : strips;
+  // the group of a contact: its grains' strip, or the interface (nstrips) when they differ
+  const auto group = [&](const Contact& c) -> std::uint32_t {
+    if (nstrips == 0) return 0;
+    const std::uint32_t a = strip_of[c.i];
+    return c.is_wall() || strip_of[c.j] == a ? a : static_cast<std::uint32_t>(nstrips);
+  };
+  const std::size_t ngroups = nstrips == 0 ? 1 : static_cast<std::size_t>(nstrips) + 1;
+  // the colours each grain's contacts have taken, one bit per colour, per group
   std::vector<std::uint64_t>& taken = taken_;
   // room with headroom: a list that grows by a few contacts would otherwise reallocate
   // at every rebuild (resize beyond the capacity allocates the exact size)
   if (taken.capacity() < grains) taken.reserve(grains + grains / 2 + 16);
   if (order.capacity() < nc) order.reserve(nc + nc / 2 + 16);
   if (grouped_.capacity() < nc) grouped_.reserve(nc + nc / 2 + 16);
-  taken.assign(grains, 0);
-  order.resize(nc); // first the colour of each contact, then the grouped order
-  std::size_t colours = 0;
-  for (std::size_t k = 0; k < nc; ++k) {
-    const Contact& c = contacts[k];
-    const std::uint64_t busy = taken[c.i] | (c.is_wall() ? 0 : taken[c.j]);
-    if (busy == ~std::uint64_t{0})
-      throw std::length_error("contact colouring: grain " + std::to_string(c.i) +
-                              " has 64 or more candidate contacts");
-    const int colour = std::countr_one(busy);
-    const std::uint64_t bit = std::uint64_t{1} << colour;
-    taken[c.i] |= bit;
-    if (!c.is_wall()) taken[c.j] |= bit;
-    order[k] = static_cast<std::uint32_t>(colour);
-    colours = std::max(colours, static_cast<std::size_t>(colour) + 1);
+  if (colour_of_.capacity() < nc) colour_of_.reserve(nc + nc / 2 + 16);
+  colour_of_.resize(nc);
+  // the most colours there can be: no allocation when their count changes from build to build
+  start.reserve((max_strips + 1) * 64 + 1);
+  groups.reserve(max_strips + 2);
+  groups.assign(1, 0);
+  std::uint32_t first = 0; // the group's first colour
+  for (std::size_t g = 0; g < ngroups; ++g) {
+    taken.assign(grains, 0);
+    std::uint32_t colours = 0;
+    for (std::size_t k = 0; k < nc; ++k) {
+      const Contact& c = contacts[k];
+      if (group(c) != g) continue;
+      const std::uint64_t busy = taken[c.i] | (c.is_wall() ? 0 : taken[c.j]);
+      if (busy == ~std::uint64_t{0})
+        throw std::length_error("contact colouring: grain " + std::to_string(c.i) +
+                                " has 64 or more candidate contacts");
+      const int colour = std::countr_one(busy);
+      const std::uint64_t bit = std::uint64_t{1} << colour;
+      taken[c.i] |= bit;
+      if (!c.is_wall()) taken[c.j] |= bit;
+      colour_of_[k] = first + static_cast<std::uint32_t>(colour);
+      colours = std::max(colours, static_cast<std::uint32_t>(colour) + 1);
+    }
+    first += colours;
+    groups.push_back(first);
   }
-  start.assign(colours + 1, 0);
-  for (std::size_t k = 0; k < nc; ++k) ++start[order[k] + 1];
-  for (std::size_t q = 0; q < colours; ++q) start[q + 1] += start[q];
-  std::array<std::uint32_t, 64> next{};
-  std::copy(start.begin(), start.end() - 1, next.begin());
-  std::vector<std::uint32_t>& grouped = grouped_;
-  grouped.resize(nc);
-  for (std::size_t k = 0; k < nc; ++k) grouped[next[order[k]]++] = static_cast<std::uint32_t>(k);
-  order.swap(grouped);
+  start.assign(first + 1, 0);
+  for (std::size_t k = 0; k < nc; ++k) ++start[colour_of_[k] + 1];
+  for (std::size_t q = 0; q < first; ++q) start[q + 1] += start[q];
+  std::vector<std::uint32_t>& next = grouped_; // scratch: the next slot of each colour
+  next.assign(start.begin(), start.end() - 1);
+  order.resize(nc);
+  for (std::size_t k = 0; k < nc; ++k) order[next[colour_of_[k]]++] = static_cast<std::uint32_t>(k);
+  if (nstrips == 0) groups.clear();
 }
 
 ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, const StepLaw& law,
@@ -160,7 +183,8 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
 
 ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts,
                                  const StepLaw& law, const SolverParams& params, std::uint64_t step,
-                                 const std::vector<std::uint32_t>& colour_start, std::vector<double>& change,
+                                 const std::vector<std::uint32_t>& colour_start,
+                                 const std::vector<std::uint32_t>& groups, std::vector<double>& change,
                                  bool parallel) {
   ContactStats st;
   st.contacts = contacts.size();
@@ -171,11 +195,22 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   if (nc == 0) return st;
 
   const std::size_t colours = colour_start.size() - 1;
-  std::array<std::uint32_t, 64> sequence{};
+  // the groups: the strips', then the interface's (one group of every colour without strips)
+  const std::size_t ngroups = groups.empty() ? 1 : groups.size() - 1;
+  const auto group_begin = [&](std::size_t g) {
+    return groups.empty() ? std::size_t{0} : std::size_t{groups[g]};
+  };
+  const auto group_end = [&](std::size_t g) { return groups.empty() ? colours : std::size_t{groups[g + 1]}; };
+  if (ngroups > max_strips + 1 || colours > (max_strips + 1) * 64 ||
+      (!groups.empty() && (groups.front() != 0 || groups.back() != colours)))
+    throw std::logic_error("solve_nlgs_coloured: the groups do not cover the colours");
+  std::array<std::uint32_t, (max_strips + 1) * 64> sequence{};
   for (std::size_t q = 0; q < colours; ++q) sequence[q] = static_cast<std::uint32_t>(q);
-  if (params.shuffle) {
+  if (params.shuffle) { // within each group: its colours stay its own
     std::uint64_t s = params.seed ^ (step * 0xd1b54a32d192ed03ULL);
-    for (std::size_t q = colours - 1; q > 0; --q) std::swap(sequence[q], sequence[splitmix(s) % (q + 1)]);
+    for (std::size_t g = 0; g < ngroups; ++g)
+      for (std::size_t q = group_end(g) - 1; q > group_begin(g); --q)
+        std::swap(sequence[q], sequence[group_begin(g) + splitmix(s) % (q - group_begin(g) + 1)]);
   }
   // |dP| and |P| of each contact, recorded in the sweeps that end with a check
   change.resize(2 * nc);
@@ -207,16 +242,37 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
     if (sweep >= cap) return st.cap_hit = true;
     return false;
   };
+  // a group's colours one after another, on the calling thread
+  const auto sweep_group = [&](std::size_t g, bool record) {
+    for (std::size_t q = group_begin(g); q < group_end(g); ++q) {
+      const auto [first, last] = range(q);
+      for (std::ptrdiff_t m = first; m < last; ++m) relax_one(m, record);
+    }
+  };
   if (!parallel) {
     // no OpenMP construct at all: a team of one still pays for each worksharing loop and
     // barrier, once per colour and sweep
     for (int sweep = 1; !done; ++sweep) {
       const bool record = checks(sweep);
-      for (std::size_t q = 0; q < colours; ++q) {
-        const auto [first, last] = range(q);
-        for (std::ptrdiff_t m = first; m < last; ++m) relax_one(m, record);
-      }
+      for (std::size_t g = 0; g < ngroups; ++g) sweep_group(g, record);
       done = checked(sweep);
+    }
+  } else if (!groups.empty()) {
+    // the strips at once (their contacts touch disjoint grains: any thread takes any strip
+    // for the same bits), then the interface; two barriers a sweep
+    const auto strips = static_cast<std::ptrdiff_t>(ngroups - 1);
+#pragma omp parallel
+    {
+      for (int sweep = 1; !done; ++sweep) {
+        const bool record = checks(sweep);
+#pragma omp for schedule(static)
+        for (std::ptrdiff_t g = 0; g < strips; ++g) sweep_group(static_cast<std::size_t>(g), record);
+#pragma omp single
+        {
+          sweep_group(ngroups - 1, record);
+          done = checked(sweep); // the single's barrier: every thread sees `done`
+        }
+      }
     }
   } else {
 #pragma omp parallel

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace granular::contact {
 
@@ -195,7 +196,21 @@ ContactStats System::step() {
   ContactStats st;
   if (p.solver.coloured) {
     if (colouring_stale_) {
-      colouring_.build(contacts_, n);
+      const int strips = p.solver.strips;
+      if (strips > static_cast<int>(max_strips))
+        throw std::invalid_argument("granular::contact: strips must be at most " +
+                                    std::to_string(max_strips));
+      if (strips >= 2 && n > 0) {
+        // the strips: equal widths over the grains' x range now
+        const auto [lo, hi] = std::minmax_element(disks_.x.begin(), disks_.x.end());
+        const double x0 = *lo, width = std::max(*hi - *lo, 1e-300);
+        strip_of_.resize(n);
+        for (std::size_t k = 0; k < n; ++k)
+          strip_of_[k] = static_cast<std::uint8_t>(
+              std::min(strips - 1, static_cast<int>((disks_.x[k] - x0) / width * strips)));
+        colouring_.build(contacts_, n, strip_of_, strips);
+      } else
+        colouring_.build(contacts_, n);
       // the contacts in colour order: each colour's contacts contiguous in memory (a
       // sweep then streams through the list), the order within a colour kept
       if (grouped_.capacity() < contacts_.size()) grouped_.reserve(contacts_.capacity());
@@ -204,8 +219,8 @@ ContactStats System::step() {
       contacts_.swap(grouped_);
     }
     colouring_stale_ = false;
-    st = solve_nlgs_coloured(bodies_, contacts_, law, p.solver, steps_, colouring_.start, change_,
-                             nc >= p.parallel_min);
+    st = solve_nlgs_coloured(bodies_, contacts_, law, p.solver, steps_, colouring_.start, colouring_.groups,
+                             change_, nc >= p.parallel_min);
   } else
     st = solve_nlgs(bodies_, contacts_, law, p.solver, steps_, order_);
   st.rebuilt = rebuilt;

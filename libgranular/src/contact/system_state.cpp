@@ -2,12 +2,10 @@
 //
 // What a continuation to the same bits needs, beyond the disks and walls: the candidate
 // list in its current order (a rebuild would sort the grains anew and visit the contacts
-// in another order), the positions of the last rebuild (when the next one happens), the
-// step count (the shuffle's seed) and the flags. The colours are made again: the greedy
-// colouring of a list already in colour order gives each contact its colour back (a
-// contact's colour is the lowest its grains' earlier contacts leave free, and those of
-// every lower colour come before it). The detector and the solver's buffers are scratch,
-// rebuilt or overwritten before use.
+// in another order), its colours (with strips they were made from the grains' positions
+// at the colouring, which have changed since), the positions of the last rebuild (when the
+// next one happens), the step count (the shuffle's seed) and the flags. The detector and
+// the solver's buffers are scratch, rebuilt or overwritten before use.
 #include "granular/contact/system.hpp"
 
 #include <stdexcept>
@@ -28,7 +26,8 @@ void System::save(StateWriter& w) const {
   w.put(walls_), w.put(walls_ref_), w.put(wall_v_);
   w.put(contacts_);
   w.put(x_ref_), w.put(y_ref_);
-  w.put(need_rebuild_);
+  w.put(colouring_.start), w.put(colouring_.groups);
+  w.put(colouring_stale_), w.put(need_rebuild_);
   w.put(index_);
   w.put(time_), w.put(steps_), w.put(rebuilds_);
   w.put(last_);
@@ -49,8 +48,8 @@ System System::load(StateReader& r) {
   r.get(s.walls_), r.get(s.walls_ref_), r.get(s.wall_v_);
   r.get(s.contacts_);
   r.get(s.x_ref_), r.get(s.y_ref_);
-  r.get(s.need_rebuild_);
-  s.colouring_stale_ = true;
+  r.get(s.colouring_.start), r.get(s.colouring_.groups);
+  r.get(s.colouring_stale_), r.get(s.need_rebuild_);
   r.get(s.index_);
   r.get(s.time_), r.get(s.steps_), r.get(s.rebuilds_);
   r.get(s.last_);
@@ -61,6 +60,11 @@ System System::load(StateReader& r) {
   for (const Contact& c : s.contacts_)
     same = same && c.i < n && (c.is_wall() ? c.wall < s.walls_.size() && c.j == n + c.wall : c.j < n);
   for (std::uint32_t k : s.index_) same = same && (k == none || k < n);
+  const auto& start = s.colouring_.start;
+  const auto& groups = s.colouring_.groups;
+  if (!s.colouring_stale_ && s.params_.solver.coloured)
+    same = same && !start.empty() && start.front() == 0 && start.back() == s.contacts_.size() &&
+           (groups.empty() || (groups.front() == 0 && groups.back() == start.size() - 1));
   if (!same) throw std::runtime_error("an inconsistent contact System");
   return s;
 }

@@ -81,6 +81,18 @@
 // coloured order by one thread, so the result does not depend on the number of threads.
 // Threads join (one parallel region per solve, a barrier per colour) when the contacts
 // number at least the caller's parallel threshold.
+//
+// Strips (SolverParams::strips = S >= 2). At each colouring the grains are cut into S
+// vertical strips of equal width; the contacts whose grains lie in one strip (a wall
+// counting as its grain's) form that strip's group, the others (a grain in each of two
+// strips) the interface's group, and each group is coloured on its own. A sweep takes the
+// strips' groups first, colour by colour within each, then the interface's. The strips'
+// contacts touch disjoint grains, so the strips are swept at once, each by one thread,
+// with no barrier between their colours: two barriers a sweep instead of one a colour,
+// and each thread keeps to its own grains in cache. Any assignment of strips to threads
+// gives the same bits, and so does one thread; S, not the thread count, sets the order.
+// At W = 90 d on two threads a sweep in 2 strips takes 16 % less time than the plain
+// coloured sweep (docs/contact.md).
 #pragma once
 
 #include <cstddef>
@@ -117,6 +129,9 @@ struct SolverBody {
   double r;             ///< radius (0 for a wall)
 };
 
+/// The most strips (SolverParams::strips).
+inline constexpr std::size_t max_strips = 8;
+
 /// Parameters of the NLGS solve.
 struct SolverParams {
   double tol = 1e-4;          ///< converged when sum|dP| / sum|P| over a sweep <= tol
@@ -127,6 +142,8 @@ struct SolverParams {
   bool coloured = false;      ///< coloured sweeps (above), parallel over each colour's contacts
   std::uint64_t seed = 12345; ///< seed of the shuffle (with the step number: deterministic)
   bool latch_cycles = true;   ///< on a cycle of the sweeps, keep contacts with P_n > 0 active (above)
+  int strips =
+      0; ///< coloured: the grains in this many vertical strips, at most max_strips (above; 0, 1: none)
 };
 
 /// Per-step statistics, returned to the caller (the module never prints).
@@ -154,15 +171,25 @@ struct StepLaw {
 struct Colouring {
   std::vector<std::uint32_t> order;
   std::vector<std::uint32_t> start;
+  /// with strips: the colours of group g are start[groups[g]] .. start[groups[g + 1]] - 1,
+  /// the strips' groups 0 .. strips - 1 first, the interface's last; empty without
+  std::vector<std::uint32_t> groups;
   std::size_t colours() const { return start.empty() ? 0 : start.size() - 1; }
   /// colour `contacts` (bodies 0 .. grains - 1 are the grains, the rest walls); the
   /// vectors' capacity is reused. Throws std::length_error if a contact would need more
   /// than 64 colours (a grain with 64 or more candidate contacts).
   void build(const std::vector<Contact>& contacts, std::size_t grains);
+  /// The same in groups (SolverParams::strips): the contacts whose grains both lie in strip
+  /// s (`strip_of[grain]`, a wall counting as its grain's strip) form group s, the others
+  /// the interface group; each group is coloured on its own, so that the strips' contacts
+  /// touch disjoint grains.
+  void build(const std::vector<Contact>& contacts, std::size_t grains,
+             const std::vector<std::uint8_t>& strip_of, int strips);
 
 private:
-  std::vector<std::uint64_t> taken_;   ///< per grain, the colours its contacts have
-  std::vector<std::uint32_t> grouped_; ///< scratch of the grouping
+  std::vector<std::uint64_t> taken_;     ///< per grain, the colours its contacts have
+  std::vector<std::uint32_t> grouped_;   ///< scratch of the grouping
+  std::vector<std::uint32_t> colour_of_; ///< scratch: each contact's colour
 };
 
 /// Solve the step's contact problem by NLGS. `bodies` hold v_free on entry (the walls after
@@ -173,10 +200,12 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
 
 /// The same with coloured sweeps. `contacts` are grouped by colour: colour k is
 /// contacts[colour_start[k]] .. contacts[colour_start[k + 1] - 1] (a list put in the order of
-/// its Colouring::build); `change` is scratch (capacity reused); threads join when `parallel`.
+/// its Colouring::build); `groups` are the Colouring's (empty: no strips); `change` is
+/// scratch (capacity reused); threads join when `parallel`.
 ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts,
                                  const StepLaw& law, const SolverParams& params, std::uint64_t step,
-                                 const std::vector<std::uint32_t>& colour_start, std::vector<double>& change,
+                                 const std::vector<std::uint32_t>& colour_start,
+                                 const std::vector<std::uint32_t>& groups, std::vector<double>& change,
                                  bool parallel);
 
 } // namespace granular::contact

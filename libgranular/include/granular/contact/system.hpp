@@ -173,8 +173,9 @@ private:
   std::vector<double> x_ref_, y_ref_;
   std::vector<Saved> saved_;
   std::vector<std::uint32_t> order_;
-  Colouring colouring_;          // of contacts_, when the solver's sweeps are coloured
-  std::vector<Contact> grouped_; // scratch: contacts_ put in colour order
+  Colouring colouring_;                // of contacts_, when the solver's sweeps are coloured
+  std::vector<Contact> grouped_;       // scratch: contacts_ put in colour order
+  std::vector<std::uint8_t> strip_of_; // scratch: each grain's strip (SolverParams::strips)
   std::vector<double> change_;
   bool colouring_stale_ = true;      // contacts_ changed since colouring_ was built
   std::vector<std::uint32_t> index_; // id -> index
