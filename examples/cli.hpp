@@ -35,6 +35,25 @@ inline bool number_list(const std::string& text, std::vector<double>& out) {
   return !out.empty();
 }
 
+/// `flag VALUE` taken out of `args` (the first one, its value in `value`); false after one
+/// line on standard error when the flag is the last argument. Without the flag, `value`
+/// stays empty. For options read before the others (a checkpoint's parameters come first).
+inline bool take_option(const char* program, std::vector<char*>& args, const std::string& flag,
+                        std::string& value, const char* what) {
+  for (std::size_t a = 1; a < args.size(); ++a) {
+    if (flag != args[a]) continue;
+    if (a + 1 >= args.size()) {
+      std::fprintf(stderr, "%s: %s needs %s\n", program, flag.c_str(), what);
+      return false;
+    }
+    value = args[a + 1];
+    args.erase(args.begin() + static_cast<std::ptrdiff_t>(a),
+               args.begin() + static_cast<std::ptrdiff_t>(a) + 2);
+    return true;
+  }
+  return true;
+}
+
 /// The directory `dir` of option `option` made (with its parents); false after one line on
 /// standard error if it is empty or cannot be made.
 inline bool make_directory(const char* program, const char* option, const std::string& dir) {

@@ -256,15 +256,8 @@ int main(int argc, char** argv) {
   std::string restart;
   std::optional<qf::Snapshot> checkpoint; // read once: its parameters here, its tree and State in run()
   std::vector<char*> args(argv, argv + argc);
-  for (std::size_t a = 1; a < args.size(); ++a) {
-    if (std::string(args[a]) != "--restart") continue;
-    if (a + 1 >= args.size()) {
-      std::fprintf(stderr, "silo: --restart needs a checkpoint file\n");
-      return 1;
-    }
-    restart = args[a + 1];
-    args.erase(args.begin() + static_cast<std::ptrdiff_t>(a),
-               args.begin() + static_cast<std::ptrdiff_t>(a) + 2);
+  if (!cli::take_option("silo", args, "--restart", restart, "a checkpoint file")) return 1;
+  if (!restart.empty()) {
     try {
       checkpoint = qf::read_snapshot(restart, qf::vof::intergrid_by_name);
     } catch (const std::exception& e) {
@@ -277,7 +270,6 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (!parameters.read_text(checkpoint->state.get<std::string>("parameters"), restart)) return 1;
-    break;
   }
   if (const auto code = parameters.exit_code(static_cast<int>(args.size()), args.data())) return *code;
   s.mixture = mix == "harmonic" ? qf::vof::Mixture::harmonic : qf::vof::Mixture::arithmetic;

@@ -334,15 +334,8 @@ int main(int argc, char** argv) {
   std::string restart, checkpoint_parameters;
   std::ifstream checkpoint;
   std::vector<char*> args(argv, argv + argc);
-  for (std::size_t a = 1; a < args.size(); ++a) {
-    if (std::string(args[a]) != "--restart") continue;
-    if (a + 1 >= args.size()) {
-      std::fprintf(stderr, "silo_discrete: --restart needs a checkpoint file\n");
-      return 1;
-    }
-    restart = args[a + 1];
-    args.erase(args.begin() + static_cast<std::ptrdiff_t>(a),
-               args.begin() + static_cast<std::ptrdiff_t>(a) + 2);
+  if (!cli::take_option("silo_discrete", args, "--restart", restart, "a checkpoint file")) return 1;
+  if (!restart.empty()) {
     checkpoint.open(restart, std::ios::binary);
     char magic[sizeof checkpoint_magic] = {};
     checkpoint.read(magic, sizeof magic);
@@ -360,7 +353,6 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (!parameters.read_text(checkpoint_parameters, restart)) return 1;
-    break;
   }
   if (const auto code = parameters.exit_code(static_cast<int>(args.size()), args.data())) return *code;
   if (!restart.empty())
