@@ -208,9 +208,11 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   for (std::size_t q = 0; q < colours; ++q) sequence[q] = static_cast<std::uint32_t>(q);
   if (params.shuffle) { // within each group: its colours stay its own
     std::uint64_t s = params.seed ^ (step * 0xd1b54a32d192ed03ULL);
-    for (std::size_t g = 0; g < ngroups; ++g)
-      for (std::size_t q = group_end(g) - 1; q > group_begin(g); --q)
-        std::swap(sequence[q], sequence[group_begin(g) + splitmix(s) % (q - group_begin(g) + 1)]);
+    for (std::size_t g = 0; g < ngroups; ++g) {
+      const std::size_t begin = group_begin(g);
+      for (std::size_t q = group_end(g); q-- > begin + 1;) // q from the group's last colour down to begin + 1
+        std::swap(sequence[q], sequence[begin + splitmix(s) % (q - begin + 1)]);
+    }
   }
   // |dP| and |P| of each contact, recorded in the sweeps that end with a check
   change.resize(2 * nc);

@@ -205,9 +205,11 @@ ContactStats System::step() {
         const auto [lo, hi] = std::minmax_element(disks_.x.begin(), disks_.x.end());
         const double x0 = *lo, width = std::max(*hi - *lo, 1e-300);
         strip_of_.resize(n);
-        for (std::size_t k = 0; k < n; ++k)
-          strip_of_[k] = static_cast<std::uint8_t>(
-              std::min(strips - 1, static_cast<int>((disks_.x[k] - x0) / width * strips)));
+        for (std::size_t k = 0; k < n; ++k) {
+          const double at = (disks_.x[k] - x0) / width * strips; // not >= 0 (a NaN): strip 0
+          strip_of_[k] =
+              static_cast<std::uint8_t>(at >= 0.0 ? std::min(strips - 1, static_cast<int>(at)) : 0);
+        }
         colouring_.build(contacts_, n, strip_of_, strips);
       } else
         colouring_.build(contacts_, n);
