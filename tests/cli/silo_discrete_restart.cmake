@@ -4,6 +4,7 @@
 # the checkpoint). Bad continuations are refused with exit 1 and nothing written: a file
 # that is not a checkpoint, a truncated one, and one continued with another parameter.
 #   cmake -DPROGRAM=<build/examples/silo_discrete> -DWORK=<scratch dir> -P silo_discrete_restart.cmake
+include("${CMAKE_CURRENT_LIST_DIR}/check_continuation.cmake")
 file(REMOVE_RECURSE "${WORK}")
 file(MAKE_DIRECTORY "${WORK}")
 # W = H = 12 d, 138 grains; the fields at t = 1 and 4 average over [0, 2] and [3, 5], so the
@@ -26,23 +27,10 @@ file(READ "${WORK}/continued/summary.json" summary)
 if(NOT summary MATCHES "\"restarted_from\": \"[^\"]*checkpoint.bin\"")
   message(FATAL_ERROR "the continued run does not say it was restarted")
 endif()
-foreach(f discharge.csv perfs.tsv free_surfaces.csv grains_end.csv fields_t1.csv fields_t4.csv pressure7_t4.csv
-          profiles_t4.csv)
-  execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files "${WORK}/straight/${f}" "${WORK}/continued/${f}"
-                  RESULT_VARIABLE differ)
-  if(differ)
-    message(FATAL_ERROR "${f}: the continued run differs from the run straight through")
-  endif()
-  message(STATUS "${f}: the same bytes")
-endforeach()
+same_bytes("${WORK}/straight" "${WORK}/continued" discharge.csv perfs.tsv free_surfaces.csv grains_end.csv
+           fields_t1.csv fields_t4.csv pressure7_t4.csv profiles_t4.csv)
 # the continuation did run: the interrupted series is shorter
-file(STRINGS "${WORK}/interrupted/perfs.tsv" before)
-file(STRINGS "${WORK}/continued/perfs.tsv" after)
-list(LENGTH before nbefore)
-list(LENGTH after nafter)
-if(NOT nafter GREATER nbefore)
-  message(FATAL_ERROR "the continued perfs.tsv (${nafter} lines) is not longer than the interrupted one (${nbefore})")
-endif()
+longer_series("${WORK}/interrupted/perfs.tsv" "${WORK}/continued/perfs.tsv")
 
 function(refused pattern)
   execute_process(COMMAND "${PROGRAM}" ${ARGN} --out "${WORK}/bad" RESULT_VARIABLE rc ERROR_VARIABLE stderr)

@@ -5,6 +5,7 @@
 # EXTRA: more flags for every run, space-separated (the exit box's case: its solid plate is
 # marked again by the continuation).
 #   cmake -DPROGRAM=<build/examples/silo> -DWORK=<scratch dir> [-DEXTRA="flags"] -P silo_restart.cmake
+include("${CMAKE_CURRENT_LIST_DIR}/check_continuation.cmake")
 file(REMOVE_RECURSE "${WORK}")
 file(MAKE_DIRECTORY "${WORK}")
 separate_arguments(extra UNIX_COMMAND "${EXTRA}")
@@ -30,22 +31,9 @@ file(READ "${WORK}/run/summary.json" summary)
 if(NOT summary MATCHES "\"restarted_from\": \"[^\"]*checkpoint.h5\"")
   message(FATAL_ERROR "the continued run does not say it was restarted: ${summary}")
 endif()
-foreach(f discharge.csv free_surfaces.csv final.h5)
-  execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files "${WORK}/straight/${f}" "${WORK}/run/${f}"
-                  RESULT_VARIABLE differ)
-  if(differ)
-    message(FATAL_ERROR "${f}: the continued run differs from the run straight through")
-  endif()
-  message(STATUS "${f}: the same bytes")
-endforeach()
+same_bytes("${WORK}/straight" "${WORK}/run" discharge.csv free_surfaces.csv final.h5)
 # the continuation did run: the interrupted run's series is shorter
-file(STRINGS "${WORK}/interrupted/discharge.csv" before)
-file(STRINGS "${WORK}/run/discharge.csv" after)
-list(LENGTH before nbefore)
-list(LENGTH after nafter)
-if(NOT nafter GREATER nbefore)
-  message(FATAL_ERROR "the continued series (${nafter} lines) is not longer than the interrupted one (${nbefore})")
-endif()
+longer_series("${WORK}/interrupted/discharge.csv" "${WORK}/run/discharge.csv")
 # a checkpoint that is not one, and one of another silo
 execute_process(COMMAND "${PROGRAM}" --restart "${WORK}/straight/case.toml" --out "${WORK}/bad"
                 RESULT_VARIABLE rc ERROR_VARIABLE stderr)
