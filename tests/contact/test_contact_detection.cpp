@@ -2,8 +2,8 @@
 //   - the cell list finds exactly the candidates of a brute-force O(N^2) search (pairs and
 //     disk-wall pairs with gap below the alert distance) on random polydisperse packings,
 //     including a sparse one whose grid is coarsened;
-//   - after a rebuild the grains are in Morton order of their cells, every id is kept and
-//     index_of finds each grain;
+//   - after a rebuild the grains are in Morton order of their cells (in strips: strip by
+//     strip, Morton order within each), every id is kept and index_of finds each grain;
 //   - remove_if drops the grains and their contacts, keeps the others' impulses;
 //   - the contacts' colouring: no two contacts of a colour share a grain, every contact in
 //     exactly one colour, within the greedy bound;
@@ -138,7 +138,7 @@ TEST(ContactDetection, SpaceOrderKeepsIds) {
 System pile(int n, std::ptrdiff_t parallel_min, bool coloured = false, int strips = 0) {
   Params p;
   p.dt = 1e-3;
-  p.parallel_min = parallel_min;
+  p.parallel_min = p.strips_parallel_min = parallel_min;
   p.solver.shuffle = true;
   p.solver.coloured = coloured;
   p.solver.strips = strips;
@@ -223,6 +223,43 @@ TEST(ContactDetection, OneAndTwoThreadsBitwiseIdentical) {
     EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0) << "strips " << strips;
     EXPECT_GT(one.back(), 5.0); // rebuilds happened
   }
+}
+
+// Sorted in 3 strips: the grains come strip by strip, each strip a third of the grid's
+// columns (its cells whole), in Morton order within a strip; the candidates are still
+// exactly the brute force's (a cell's grains stay contiguous).
+TEST(ContactDetection, StripsSortGrainsStripByStrip) {
+  Disks d = random_disks(2000, 50.0, 5);
+  const auto expect = brute_force(d, {}, 0.1);
+  Detector det;
+  std::vector<Contact> found;
+  det.rebuild(d, {}, 0.1, found, 3);
+  ASSERT_EQ(det.strip_of().size(), d.size());
+  double x0 = 1e300, y0 = 1e300;
+  for (std::size_t k = 0; k < d.size(); ++k) x0 = std::min(x0, d.x[k]), y0 = std::min(y0, d.y[k]);
+  std::uint32_t last_code = 0;
+  int last_strip = 0;
+  std::vector<std::size_t> per_strip(3, 0);
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    const auto cx = std::min(static_cast<std::uint32_t>((d.x[k] - x0) / det.cell_size()), det.cells_x() - 1);
+    const auto cy = std::min(static_cast<std::uint32_t>((d.y[k] - y0) / det.cell_size()), det.cells_y() - 1);
+    const int strip = static_cast<int>(cx * 3 / det.cells_x());
+    ASSERT_EQ(det.strip_of()[k], strip) << "grain " << k;
+    ASSERT_GE(strip, last_strip) << "grain " << k;
+    const std::uint32_t code = morton2(cx, cy);
+    if (strip == last_strip) {
+      EXPECT_GE(code, last_code) << "grain " << k;
+    }
+    last_strip = strip, last_code = code;
+    ++per_strip[static_cast<std::size_t>(strip)];
+  }
+  for (const std::size_t count : per_strip) EXPECT_GT(count, d.size() / 4);
+  std::set<std::uint64_t> keys;
+  for (const Contact& c : found) keys.insert(c.key);
+  EXPECT_EQ(keys.size(), found.size()) << "duplicates";
+  EXPECT_EQ(keys, expect);
+  det.rebuild(d, {}, 0.1, found); // without strips: none recorded
+  EXPECT_TRUE(det.strip_of().empty());
 }
 
 // A 700-disk pile settled for 1500 steps (about 1700 candidates, walls included): the

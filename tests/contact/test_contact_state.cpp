@@ -2,13 +2,15 @@
 // the one that went on, and a discharge's state with it (DischargeState): the W = 30 d
 // silo's stalled step of test_contact_cycles (852 grains, the outlet open, grains falling
 // out and removed, so the candidate list is compacted and coloured anew between the
-// checkpoint and the end). Coloured sweeps on two threads (a parallel threshold of 64
-// contacts) continued on one, and the sequential sweep. A truncated state is refused.
+// checkpoint and the end). Coloured sweeps, plain and in 2 strips (the grains' strips are
+// part of the state), on two threads (a parallel threshold of 64 contacts) continued on
+// one, and the sequential sweep. A truncated state is refused.
 #include <granular/contact/silo.hpp>
 
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
@@ -18,14 +20,16 @@ namespace {
 
 using namespace granular::contact;
 
-System opened_silo(bool coloured) {
+/// the sweeps compared: sequential (-1), coloured (0), coloured in that many strips
+System opened_silo(int sweep) {
   PileSpec spec;
   spec.W = 30.0, spec.H = 30.0, spec.dt = 0.004;
   const auto pile = read_pile(std::string(QF_CONTACT_DATA_DIR) + "/stalled_step_w30_dt4e-3.bin", spec);
   if (!pile) throw std::runtime_error("cannot read the stalled step's state");
   Params p = silo_params(spec, 0.5);
-  p.solver.coloured = coloured;
-  p.parallel_min = 64;
+  p.solver.coloured = sweep >= 0;
+  p.solver.strips = std::max(sweep, 0);
+  p.parallel_min = p.strips_parallel_min = 64;
   System s = load_pile(*pile, p);
   open_outlet(s, spec.W, 14.0625);
   return s;
@@ -54,20 +58,20 @@ void expect_same_bits(const System& a, const System& b) {
   EXPECT_EQ(a.steps(), b.steps());
 }
 
-class ContactState : public ::testing::TestWithParam<bool> {};
+class ContactState : public ::testing::TestWithParam<int> {};
 
 TEST_P(ContactState, ASavedDischargeContinuesBitwise) {
-  const bool coloured = GetParam();
+  const int sweep = GetParam();
   DischargeSpec spec;
   spec.L = 14.0625;
   // straight through to t = 0.6 on two threads
   omp_set_num_threads(2);
-  System straight = opened_silo(coloured);
+  System straight = opened_silo(sweep);
   spec.end = 0.6;
   DischargeState straight_state;
   const DischargeRun run = discharge(straight, 30.0, spec, {}, &straight_state);
   // to t = 0.2, saved there, read back and continued on one thread
-  System first = opened_silo(coloured);
+  System first = opened_silo(sweep);
   spec.end = 0.2;
   DischargeState first_state;
   discharge(first, 30.0, spec, {}, &first_state);
@@ -89,16 +93,17 @@ TEST_P(ContactState, ASavedDischargeContinuesBitwise) {
   EXPECT_EQ(rest.area, run.area);
   EXPECT_EQ(rest.mean_sweeps, run.mean_sweeps);
   EXPECT_EQ(rest.max_interpenetration, run.max_interpenetration);
-  std::printf("%s: %llu steps, %zu grains removed, %zu after the checkpoint, the same bits\n",
-              coloured ? "coloured" : "sequential", static_cast<unsigned long long>(run.steps),
-              run.removed_total, run.removed_total - first_state.run.removed_total);
+  std::printf("sweep %d: %llu steps, %zu grains removed, %zu after the checkpoint, the same bits\n", sweep,
+              static_cast<unsigned long long>(run.steps), run.removed_total,
+              run.removed_total - first_state.run.removed_total);
 }
 
-INSTANTIATE_TEST_SUITE_P(Sweeps, ContactState, ::testing::Values(true, false),
-                         [](const auto& sweep) { return sweep.param ? "Coloured" : "Sequential"; });
+INSTANTIATE_TEST_SUITE_P(Sweeps, ContactState, ::testing::Values(0, 2, -1), [](const auto& sweep) {
+  return sweep.param < 0 ? "Sequential" : sweep.param == 0 ? "Coloured" : "ColouredInStrips";
+});
 
 TEST(ContactState, ATruncatedStateIsRefused) {
-  System s = opened_silo(true);
+  System s = opened_silo(2);
   s.step();
   std::stringstream file;
   StateWriter w(file);

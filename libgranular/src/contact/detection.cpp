@@ -3,8 +3,10 @@
 #include "granular/contact/parallel.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 
 namespace granular::contact {
@@ -17,7 +19,7 @@ template <class V> void make_room(V& v, std::size_t m) {
 }
 } // namespace
 
-void Detector::sort_in_space_order(Disks& d) {
+void Detector::sort_in_space_order(Disks& d, int strips) {
   const std::size_t n = d.size();
   make_room(codes_, n);
   codes_.resize(n);
@@ -28,6 +30,27 @@ void Detector::sort_in_space_order(Disks& d) {
   });
   // the keys are unique (they carry the index), so the order does not depend on the sort
   std::sort(codes_.begin(), codes_.end());
+  strip_of_.clear();
+  if (strips >= 2) {
+    // a stable counting pass: strip by strip, each in Morton order
+    const auto strip = [&](std::uint64_t code) {
+      const std::size_t k = code & 0xffffffffu;
+      return static_cast<std::uint8_t>(std::uint64_t{cell_xy(d.x[k], d.y[k]).first} * strips / nx_);
+    };
+    std::array<std::size_t, max_strips + 1> start{};
+    for (std::size_t k = 0; k < n; ++k) ++start[strip(codes_[k]) + 1];
+    for (int s = 0; s < strips; ++s) start[s + 1] += start[s];
+    make_room(by_strip_, n);
+    make_room(strip_of_, n);
+    by_strip_.resize(n);
+    strip_of_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint8_t s = strip(codes_[k]);
+      strip_of_[start[s]] = s;
+      by_strip_[start[s]++] = codes_[k];
+    }
+    codes_.swap(by_strip_);
+  }
   make_room(tmp_d_, n);
   make_room(tmp_u_, n);
   tmp_d_.resize(n);
@@ -88,9 +111,13 @@ std::size_t Detector::search(const Disks& d, const std::vector<Segment>& walls, 
   return found;
 }
 
-void Detector::rebuild(Disks& d, const std::vector<Segment>& walls, double alert, std::vector<Contact>& out) {
+void Detector::rebuild(Disks& d, const std::vector<Segment>& walls, double alert, std::vector<Contact>& out,
+                       int strips) {
   const std::size_t n = d.size();
   out.clear();
+  strip_of_.clear();
+  if (strips > static_cast<int>(max_strips))
+    throw std::invalid_argument("granular::contact: strips must be at most " + std::to_string(max_strips));
   if (n == 0) return;
   if (n >= 0xffffffffu) throw std::length_error("granular::contact: too many disks");
   // the grid: bounding box of the centres, cells of side >= 2 r_max + alert, at most
@@ -112,7 +139,7 @@ void Detector::rebuild(Disks& d, const std::vector<Segment>& walls, double alert
     cell_ *= 1.5;
   }
   x0_ = xmin, y0_ = ymin;
-  sort_in_space_order(d);
+  sort_in_space_order(d, strips);
 
   // bin: after the sort the grains of a cell are contiguous
   make_room(cell_of_, n);

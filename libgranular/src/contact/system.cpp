@@ -57,6 +57,11 @@ void System::compact() {
   } else {
     need_rebuild_ = true;
   }
+  if (strip_of_.size() == n) { // the remaining grains keep their strips, in order
+    for (std::size_t k = 0; k < n; ++k)
+      if (keep_[k]) strip_of_[remap_[k]] = strip_of_[k];
+    strip_of_.resize(kept);
+  }
   // the candidate list stays complete (no grain moved): drop the removed grains' contacts
   std::size_t m = 0;
   for (const Contact& c : contacts_) {
@@ -77,7 +82,9 @@ void System::rebuild() {
     if (c.pn != 0.0 || c.pt != 0.0) saved_.push_back({c.key, c.pn, c.pt});
   std::sort(saved_.begin(), saved_.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
   detector_.set_parallel_min(params_.parallel_min);
-  detector_.rebuild(disks_, walls_, params_.alert, contacts_);
+  sorted_strips_ = strips_wanted();
+  detector_.rebuild(disks_, walls_, params_.alert, contacts_, sorted_strips_);
+  strip_of_.assign(detector_.strip_of().begin(), detector_.strip_of().end());
   update_index();
   const auto nc = static_cast<std::ptrdiff_t>(contacts_.size());
   for_each_index(nc, nc >= params_.parallel_min, [&](std::size_t k) {
@@ -126,6 +133,7 @@ ContactStats System::step() {
   // 2. is the candidate list still complete? (the largest displacement since the rebuild
   // and the largest speed of this step's activation look-ahead)
   bool rebuilt = false;
+  if (strips_wanted() != sorted_strips_) need_rebuild_ = true; // the strips changed: sort anew
   if (!need_rebuild_) {
     double d2 = max_over(sn, parallel, 0.0, [&](std::size_t k) {
       const double dx = disks_.x[k] - x_ref_[k], dy = disks_.y[k] - y_ref_[k];
@@ -196,22 +204,10 @@ ContactStats System::step() {
   ContactStats st;
   if (p.solver.coloured) {
     if (colouring_stale_) {
-      const int strips = p.solver.strips;
-      if (strips > static_cast<int>(max_strips))
-        throw std::invalid_argument("granular::contact: strips must be at most " +
-                                    std::to_string(max_strips));
-      if (strips >= 2 && n > 0) {
-        // the strips: equal widths over the grains' x range now
-        const auto [lo, hi] = std::minmax_element(disks_.x.begin(), disks_.x.end());
-        const double x0 = *lo, width = std::max(*hi - *lo, 1e-300);
-        strip_of_.resize(n);
-        for (std::size_t k = 0; k < n; ++k) {
-          const double at = (disks_.x[k] - x0) / width * strips; // not >= 0 (a NaN): strip 0
-          strip_of_[k] =
-              static_cast<std::uint8_t>(at >= 0.0 ? std::min(strips - 1, static_cast<int>(at)) : 0);
-        }
-        colouring_.build(contacts_, n, strip_of_, strips);
-      } else
+      // the strips of the last rebuild's sort (each strip's grains contiguous in memory)
+      if (sorted_strips_ >= 2 && strip_of_.size() == n && n > 0)
+        colouring_.build(contacts_, n, strip_of_, sorted_strips_);
+      else
         colouring_.build(contacts_, n);
       // the contacts in colour order: each colour's contacts contiguous in memory (a
       // sweep then streams through the list), the order within a colour kept
@@ -221,8 +217,9 @@ ContactStats System::step() {
       contacts_.swap(grouped_);
     }
     colouring_stale_ = false;
+    const bool in_strips = !colouring_.groups.empty();
     st = solve_nlgs_coloured(bodies_, contacts_, law, p.solver, steps_, colouring_.start, colouring_.groups,
-                             change_, nc >= p.parallel_min);
+                             change_, nc >= (in_strips ? p.strips_parallel_min : p.parallel_min));
   } else
     st = solve_nlgs(bodies_, contacts_, law, p.solver, steps_, order_);
   st.rebuilt = rebuilt;

@@ -2,9 +2,9 @@
 //
 // What a continuation to the same bits needs, beyond the disks and walls: the candidate
 // list in its current order (a rebuild would sort the grains anew and visit the contacts
-// in another order), its colours (with strips they were made from the grains' positions
-// at the colouring, which have changed since), the positions of the last rebuild (when the
-// next one happens), the step count (the shuffle's seed) and the flags. The detector and
+// in another order), its colours, each grain's strip (set by the last rebuild's sort, and
+// coloured again after removals), the positions of the last rebuild (when the next one
+// happens), the step count (the shuffle's seed) and the flags. The detector and
 // the solver's buffers are scratch, rebuilt or overwritten before use.
 #include "granular/contact/system.hpp"
 
@@ -12,7 +12,7 @@
 
 namespace granular::contact {
 namespace {
-constexpr std::uint64_t state_version = 1;
+constexpr std::uint64_t state_version = 2; // 2: the grains' strips
 /// the sizes of the records written as bytes: a build whose records differ refuses the state
 constexpr std::uint64_t record_sizes[] = {sizeof(Params), sizeof(Segment), sizeof(WallVelocity),
                                           sizeof(Contact), sizeof(ContactStats)};
@@ -27,6 +27,7 @@ void System::save(StateWriter& w) const {
   w.put(contacts_);
   w.put(x_ref_), w.put(y_ref_);
   w.put(colouring_.start), w.put(colouring_.groups);
+  w.put(strip_of_), w.put(sorted_strips_);
   w.put(colouring_stale_), w.put(need_rebuild_);
   w.put(index_);
   w.put(time_), w.put(steps_), w.put(rebuilds_);
@@ -49,6 +50,7 @@ System System::load(StateReader& r) {
   r.get(s.contacts_);
   r.get(s.x_ref_), r.get(s.y_ref_);
   r.get(s.colouring_.start), r.get(s.colouring_.groups);
+  r.get(s.strip_of_), r.get(s.sorted_strips_);
   r.get(s.colouring_stale_), r.get(s.need_rebuild_);
   r.get(s.index_);
   r.get(s.time_), r.get(s.steps_), r.get(s.rebuilds_);
@@ -60,6 +62,9 @@ System System::load(StateReader& r) {
   for (const Contact& c : s.contacts_)
     same = same && c.i < n && (c.is_wall() ? c.wall < s.walls_.size() && c.j == n + c.wall : c.j < n);
   for (std::uint32_t k : s.index_) same = same && (k == none || k < n);
+  same = same && s.sorted_strips_ >= 0 && s.sorted_strips_ <= static_cast<int>(max_strips) &&
+         (s.strip_of_.empty() || s.strip_of_.size() == n);
+  for (const std::uint8_t strip : s.strip_of_) same = same && strip < s.sorted_strips_;
   const auto& start = s.colouring_.start;
   const auto& groups = s.colouring_.groups;
   if (!s.colouring_stale_ && s.params_.solver.coloured)

@@ -10,6 +10,13 @@
 // box with at most max(4 n, 4096) cells and 2^16 a side: a sparse set gets coarser cells
 // (still complete, only slower). Walls are tested against every grain: a silo has a handful.
 //
+// In strips (the coloured sweep's SolverParams::strips = S >= 2) the grid's columns are cut
+// into S strips of equal column counts, and the grains are sorted by strip first, then by
+// Morton code: each strip's grains are contiguous, so two threads sweeping two strips share
+// no cache line of the grains (in Morton order alone strip 0's grains came in a dozen runs
+// among strip 1's, each run's ends on lines both threads write). A cell lies in one strip,
+// so its grains stay contiguous.
+//
 // When to rebuild is the System's decision (contact/system.hpp): a pair that was not a
 // candidate had gap >= alert, so the list stays complete while twice the largest
 // displacement since the rebuild, plus the look-ahead of the activation law, stays below
@@ -57,10 +64,13 @@ inline std::uint64_t wall_key(std::uint32_t id, std::uint32_t wall) {
 /// The cell list and its scratch arrays (kept between rebuilds: no allocation once grown).
 class Detector {
 public:
-  /// Sort the disks in space order (all arrays of `d` permuted) and build the candidate
-  /// contacts into `out` (geometry and impulses left to the caller; wall w is body
-  /// `d.size() + w`).
-  void rebuild(Disks& d, const std::vector<Segment>& walls, double alert, std::vector<Contact>& out);
+  /// Sort the disks in space order (all arrays of `d` permuted), in `strips` strips first
+  /// when it is 2 or more (at most max_strips), and build the candidate contacts into `out`
+  /// (geometry and impulses left to the caller; wall w is body `d.size() + w`).
+  void rebuild(Disks& d, const std::vector<Segment>& walls, double alert, std::vector<Contact>& out,
+               int strips = 0);
+  /// Each sorted grain's strip after a rebuild in strips (empty after one without).
+  const std::vector<std::uint8_t>& strip_of() const { return strip_of_; }
 
   /// Loops over fewer grains than this run serially (a parallel region costs ~ microseconds).
   void set_parallel_min(std::ptrdiff_t n) { parallel_min_ = n; }
@@ -74,7 +84,7 @@ private:
     return {std::min(static_cast<std::uint32_t>((x - x0_) / cell_), nx_ - 1),
             std::min(static_cast<std::uint32_t>((y - y0_) / cell_), ny_ - 1)};
   }
-  void sort_in_space_order(Disks& d);
+  void sort_in_space_order(Disks& d, int strips);
   std::size_t search(const Disks& d, const std::vector<Segment>& walls, double alert, std::size_t k,
                      Contact* out) const;
 
@@ -82,6 +92,8 @@ private:
   std::uint32_t nx_ = 1, ny_ = 1;
   std::ptrdiff_t parallel_min_ = 16384;
   std::vector<std::uint64_t> codes_;         // (Morton code << 32) | old index
+  std::vector<std::uint64_t> by_strip_;      // scratch: codes_ put strip by strip
+  std::vector<std::uint8_t> strip_of_;       // per (sorted) grain: its strip
   std::vector<std::uint32_t> cell_of_;       // linear cell index per (sorted) grain
   std::vector<std::uint32_t> first_, count_; // per cell: range of its grains
   std::vector<std::size_t> offset_;          // per grain: where its candidates start

@@ -57,6 +57,9 @@ struct Params {
   /// loops over fewer items run serially: a parallel region costs microseconds, and far more
   /// when the cores are shared (measured: docs/contact.md)
   std::ptrdiff_t parallel_min = 16384;
+  /// the sweep in strips (SolverParams::strips) runs on the threads from this many
+  /// contacts: it waits twice a sweep, where the plain coloured sweep waits once a colour
+  std::ptrdiff_t strips_parallel_min = 16384;
 };
 
 /// A force by the grains on a wall (x, y components).
@@ -161,6 +164,10 @@ private:
   };
   void rebuild();
   void compact();
+  /// the strips the grains are sorted in: the coloured sweep's, 0 without
+  int strips_wanted() const {
+    return params_.solver.coloured && params_.solver.strips >= 2 ? params_.solver.strips : 0;
+  }
   void update_index();
 
   Params params_;
@@ -175,7 +182,8 @@ private:
   std::vector<std::uint32_t> order_;
   Colouring colouring_;                // of contacts_, when the solver's sweeps are coloured
   std::vector<Contact> grouped_;       // scratch: contacts_ put in colour order
-  std::vector<std::uint8_t> strip_of_; // scratch: each grain's strip (SolverParams::strips)
+  std::vector<std::uint8_t> strip_of_; // each grain's strip at the last rebuild (empty: none)
+  int sorted_strips_ = 0;              // the strips of the last rebuild's sort (0: none)
   std::vector<double> change_;
   bool colouring_stale_ = true;      // contacts_ changed since colouring_ was built
   std::vector<std::uint32_t> index_; // id -> index
