@@ -12,7 +12,7 @@
 // authors' Gerris setup; V counts the grains above the floor), end (0: end_T0 T0), end_T0 1.5,
 // profiles [10],
 // fields [10, 50, 100],
-// snapshots 0 (an interval, 0: none), viscous_tolerance 1e-6, pressure_tolerance 1e-6,
+// snapshots 0 (an interval, 0: none), viscous_tolerance 1e-3, pressure_tolerance 1e-5,
 // cfl 0.5, adapt_every 1, viscous_guess true (the viscous solve from the last step's change,
 // stopping at half steps), at stresses|cells, quiet false, out (the output directory).
 // Flags and --set override the case file.

@@ -91,8 +91,8 @@ TEST(SiloValidate, IndependentOfTheCap) {
 TEST(SiloValidate, ConvergedInTheSolverTolerancesAndTheTimeStep) {
   const auto reference = run(base(), "reference");
   auto tight = base();
-  tight.viscous_tolerance = 1e-7;
-  tight.pressure_tolerance = 1e-7;
+  tight.viscous_tolerance /= 10;
+  tight.pressure_tolerance /= 10;
   const auto t = run(tight, "tolerances / 10");
   auto half_dt = base();
   half_dt.cfl = 0.25;
