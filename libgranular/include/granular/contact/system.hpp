@@ -59,7 +59,8 @@ struct Params {
   std::ptrdiff_t parallel_min = 16384;
   /// the sweep in strips (SolverParams::strips) runs on the threads from this many
   /// contacts: it waits twice a sweep, where the plain coloured sweep waits once a colour
-  std::ptrdiff_t strips_parallel_min = 16384;
+  /// (two threads against one, docs/contact.md: even at 2400 contacts, 17% faster at 4200)
+  std::ptrdiff_t strips_parallel_min = 4096;
 };
 
 /// A force by the grains on a wall (x, y components).
