@@ -30,7 +30,8 @@
 // once by the threads (granular/contact/solver.hpp, "Strips"); 0: one group of colours.
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
-// --threads threads once there are Params::parallel_min of them; the same bits for any
+// --threads threads once there are Params::parallel_min of them (in strips:
+// Params::strips_parallel_min); the same bits for any
 // thread count, other bits than the sequential sweep, and faster on one thread too (each
 // sweep streams through the contacts in colour order: 22.4 s against 28.3 s for the W = 30
 // d discharge). The deposition sweeps sequentially either way. --relax: the

@@ -82,8 +82,9 @@
 // Threads join (one parallel region per solve, a barrier per colour) when the contacts
 // number at least the caller's parallel threshold.
 //
-// Strips (SolverParams::strips = S >= 2). At each colouring the grains are cut into S
-// vertical strips of equal width; the contacts whose grains lie in one strip (a wall
+// Strips (SolverParams::strips = S >= 2). At each rebuild the grains are cut into S
+// vertical strips of whole cell columns and sorted strip by strip (contact/detection.hpp);
+// at each colouring the contacts whose grains lie in one strip (a wall
 // counting as its grain's) form that strip's group, the others (a grain in each of two
 // strips) the interface's group, and each group is coloured on its own. A sweep takes the
 // strips' groups first, colour by colour within each, then the interface's. The strips'
