@@ -22,7 +22,8 @@
 // step, the fraction of steps that hit the cap, the largest interpenetration, grain-steps
 // per second, threads. A run whose cap-hit fraction exceeds 1 % is not converged and is
 // flagged. Loops over fewer than `--parallel-min` items (default Params::parallel_min) run
-// on one thread; 0 puts every loop on all threads.
+// on one thread; 0 puts every loop on all threads. The sweep in strips keeps its own
+// threshold, Params::strips_parallel_min (4096 contacts).
 #include "arguments.hpp"
 
 #include <granular/contact/silo.hpp>
