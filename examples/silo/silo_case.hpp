@@ -81,8 +81,9 @@ struct Settings {
   std::vector<double> profile_times = {10.0}; ///< profiles along S1, S2, H1 at these times
   double surface_every = 0.5;                 ///< the free surface saved this often (for t / T0 picks)
   double cfl = 0.5;
-  // The viscous bound is set by the smallest density, the air's: in the grains the error
-  // bound is rho_air / rho = 1e-2 of it. Qbar and the profiles are the same at 1e-3 and 1e-6
+  // The viscous test's residual target takes the smallest density, the air's: where the
+  // grains' rho / dt dominates, the error it leaves is about rho_air / rho = 1e-2 of the
+  // tolerance times max |u| (an estimate). Qbar and the profiles are the same at 1e-3 and 1e-6
   // (docs/silo.md, "Speed": Qbar within 5e-8, the profiles to their 6 printed digits). The
   // divergence term of the volume budget grows as the pressure's tolerance: 1.4e-8 V0 at 1e-5.
   double viscous_tolerance = 1e-3;  ///< NSParams::viscous (velocity error / max |u|, bounded)

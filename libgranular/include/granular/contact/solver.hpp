@@ -92,8 +92,8 @@
 // with no barrier between their colours: two barriers a sweep instead of one a colour,
 // and each thread keeps to its own grains in cache. Any assignment of strips to threads
 // gives the same bits, and so does one thread; S, not the thread count, sets the order.
-// At W = 90 d on two threads a sweep in 2 strips takes 16 % less time than the plain
-// coloured sweep (docs/contact.md).
+// At W = 90 d on two threads the discharge's first time unit takes 20 % less time in 2
+// strips than with the plain coloured sweep (bench_contact, docs/contact.md).
 #pragma once
 
 #include <cstddef>
