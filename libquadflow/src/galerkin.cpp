@@ -50,23 +50,34 @@ inline void bilinear_cells(int X, int Y, int B, std::ptrdiff_t P, const Sides& s
     }
 }
 
-/// One fine cell's row of A P, where no coarse cell it reaches is folded (the sides are
-/// away): its stencil s (radius R, (2R + 1)^2 couplings), spread by the bilinear P onto the
-/// W x W coarse cells from (x0, y0), into out. P is a product of 1D weights (3/4 on the
-/// cell's coarse cell, 1/4 on the next one towards it), so A P = Wy^T (s Wx): two small
-/// dense products, each output a short sum, where spreading coupling by coupling chains
-/// its updates through the same few memory words.
+/// One fine cell's row of A P before any fold: its stencil s (radius R, (2R + 1)^2
+/// couplings), spread by the bilinear P onto the W x W coarse cells from (x0, y0), ghosts
+/// beyond a side included, into out. P is a product of 1D weights (3/4 on the cell's coarse
+/// cell, 1/4 on the next one towards it), so A P = Wy^T (s Wx): two small dense products,
+/// each output a short sum, where spreading coupling by coupling chains its updates through
+/// the same few memory words. Near a side the row's ghosts are then folded (add_fine_row):
+/// the fold is linear, so folding the row equals folding each coupling's cells, and the
+/// rows of the side blocks, spread coupling by coupling before, took half the products' time.
 template <int R> constexpr int spread_width() { return R + 3; }
-template <int R> inline void spread_row(const double* s, int X, int Y, int x0, int y0, double* out) {
-  constexpr int D = 2 * R + 1, W = spread_width<R>();
-  double wx[D][W] = {}, wy[D][W] = {};
-  for (int o = -R; o <= R; ++o) {
-    const int x = X + o, y = Y + o;
-    wx[o + R][(x >> 1) - x0] += 0.75;
-    wx[o + R][(x >> 1) + ((x & 1) ? 1 : -1) - x0] += 0.25;
-    wy[o + R][(y >> 1) - y0] += 0.75;
-    wy[o + R][(y >> 1) + ((y & 1) ? 1 : -1) - y0] += 0.25;
+/// P's 1D weights for the row of fine cell (X, Y) over the window from (x0, y0): wx[o][c]
+/// is the weight of window column c for the fine cell at offset o (the same for any block
+/// component, so formed once a fine cell).
+template <int R> struct SpreadWeights {
+  double wx[2 * R + 1][spread_width<R>()] = {}, wy[2 * R + 1][spread_width<R>()] = {};
+  SpreadWeights(int X, int Y, int x0, int y0) {
+    for (int o = -R; o <= R; ++o) {
+      const int x = X + o, y = Y + o;
+      wx[o + R][(x >> 1) - x0] += 0.75;
+      wx[o + R][(x >> 1) + ((x & 1) ? 1 : -1) - x0] += 0.25;
+      wy[o + R][(y >> 1) - y0] += 0.75;
+      wy[o + R][(y >> 1) + ((y & 1) ? 1 : -1) - y0] += 0.25;
+    }
   }
+};
+template <int R> inline void spread_row(const double* s, const SpreadWeights<R>& weights, double* out) {
+  constexpr int D = 2 * R + 1, W = spread_width<R>();
+  const auto& wx = weights.wx;
+  const auto& wy = weights.wy;
   double t[D][W];
   for (int oy = 0; oy < D; ++oy)
     for (int c = 0; c < W; ++c) {
@@ -97,6 +108,7 @@ struct GalerkinMG::Coarse {
   LevelZeroLU lu;
   RootGrid grid;
   std::vector<double> x;
+  std::vector<LevelZeroLU::Entry> entries; // the assembly's, kept: its capacity is reused
 };
 
 GalerkinMG::GalerkinMG(Tree& tree, Fields e, Fields f, Fields work)
@@ -171,7 +183,12 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
     const int D = 2 * radius(b) + 1;
     size += std::int64_t(B) * B * C * C * D * D;
   }
-  // each block clears its own stencils where it writes them, on its thread
+  // each block clears its own stencils where it writes them, on its thread; a larger tree's
+  // are made room for without copying the old ones over
+  if (static_cast<std::size_t>(size) > coef_.capacity()) {
+    coef_ = {};
+    coef_.reserve(static_cast<std::size_t>(size + size / 4));
+  }
   coef_.resize(static_cast<std::size_t>(size));
   // the leaves' own, then the Galerkin products from the finest level down
   const auto leaves = t_.leaves();
@@ -195,7 +212,8 @@ void GalerkinMG::build(const LeafStencil& leaf_stencil) {
   const RootGrid& grid = coarse_->grid;
   const auto nx = grid.nx(), ny = grid.ny();
   const std::int32_t roots = topo.level_begin(1);
-  std::vector<LevelZeroLU::Entry> entries;
+  std::vector<LevelZeroLU::Entry>& entries = coarse_->entries;
+  entries.clear();
   for (std::int32_t b = 0; b < roots; ++b) {
     const auto& key = topo.key(b);
     const int R = radius(b), D = 2 * R + 1;
@@ -238,6 +256,77 @@ bool GalerkinMG::fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i
   return true;
 }
 
+namespace {
+/// Fine cell (X, Y)'s row of A P, its C x C stencils sf of radius R, spread onto the window
+/// of coarse cells from (x0, y0) and added, with their restriction weights, to the rows of
+/// the coarse cells I0 .. I1, J0 .. J1 of refined block p (into out, p's stencils); `fold`
+/// holds each component's ghost factors beyond the sides.
+template <int R>
+void add_fine_row(const Tree& t, int C, const std::vector<Scalar>& fold_of, std::int32_t p, int X, int Y,
+                  const double* sf, int x0, int y0, int I0, int I1, int J0, int J1, const Sides& side,
+                  double* out) {
+  const int B = t.block_size();
+  const auto P = t.stride();
+  constexpr int D = 2 * R + 1, W = spread_width<R>();
+  const bool folded =
+      (x0 < 0 && side.w) || (x0 + W > B && side.e) || (y0 < 0 && side.s) || (y0 + W > B && side.n);
+  const SpreadWeights<R> weights(X, Y, x0, y0);
+  for (int m = 0; m < C; ++m) {
+    const double* fold_m = t.cells(fold_of[static_cast<std::size_t>(m)], p);
+    // the restriction weights of the cell for those coarse cells, restriction_weight's
+    // sums all formed in one pass over its bilinear cells
+    double wr[2][2] = {};
+    bilinear_cells(X, Y, B, P, side, fold_m, [&](int Px, int Py, double v) {
+      if (Px >= I0 && Px <= I1 && Py >= J0 && Py <= J1) wr[Py - J0][Px - I0] += v;
+    });
+    bool any = false;
+    for (auto& wrow : wr)
+      for (double& w : wrow) {
+        w *= 0.25;
+        any = any || w != 0.0;
+      }
+    if (!any) continue;
+    for (int n = 0; n < C; ++n) {
+      const double* s = sf + (std::size_t(m) * C + n) * D * D;
+      double row[W * W];
+      spread_row<R>(s, weights, row);
+      if (folded) {
+        // the row's coarse ghosts beyond a side moved onto the cells they mirror, times
+        // their factors (component n's): the fold of bilinear_cells, applied to the row
+        const double* fold = t.cells(fold_of[static_cast<std::size_t>(n)], p);
+        for (int r = 0; r < W; ++r)
+          for (int c = 0; c < W; ++c) {
+            double& v = row[r * W + c];
+            int Px = x0 + c, Py = y0 + r;
+            const bool bx = (Px < 0 && side.w) || (Px >= B && side.e);
+            const bool by = (Py < 0 && side.s) || (Py >= B && side.n);
+            if (!(bx || by) || v == 0.0) continue;
+            const double moved = v * fold[Px + Py * P];
+            v = 0.0;
+            if (bx) Px = Px < 0 ? 0 : B - 1;
+            if (by) Py = Py < 0 ? 0 : B - 1;
+            row[(Py - y0) * W + Px - x0] += moved;
+          }
+      }
+      for (int J = J0; J <= J1; ++J)
+        for (int I = I0; I <= I1; ++I) {
+          const double w = wr[J - J0][I - I0];
+          if (w == 0.0) continue;
+          double* a = out + (std::size_t(I + J * B) * C * C + std::size_t(m) * C + n) * 25;
+          // the row's entries within the coarse stencil's reach, |dx|, |dy| <= 2
+          const int c0 = std::max(0, I - 2 - x0), c1 = std::min(W - 1, I + 2 - x0);
+          const int r0 = std::max(0, J - 2 - y0), r1 = std::min(W - 1, J + 2 - y0);
+          for (int r = r0; r <= r1; ++r) {
+            double* ar = a + (y0 + r - J + 2) * 5 + x0 - I + 2;
+            const double* rr = row + r * W;
+            for (int c = c0; c <= c1; ++c) ar[c] += w * rr[c];
+          }
+        }
+    }
+  }
+}
+} // namespace
+
 // The Galerkin stencils of refined block p (tree level k) from the level-(k + 1) stencils:
 // A_p = R A P with P bilinear and R = P^T / 4. Row I of R reads the fine cells X = 2I - 1
 // .. 2I + 2 (those that exist: p's children and its refined neighbours') with the weights
@@ -249,7 +338,6 @@ bool GalerkinMG::fine_cell(std::int32_t p, int X, int Y, std::int32_t& q, int& i
 void GalerkinMG::galerkin(std::int32_t p) {
   const auto& topo = t_.topology();
   const int B = t_.block_size(), C = C_;
-  const auto P = t_.stride();
   const Sides side = domain_sides(topo, p);
   double* out = coef_.data() + offset_[static_cast<std::size_t>(p)];
   std::fill(out, out + std::size_t(B) * B * C * C * 25, 0.0);
@@ -263,59 +351,11 @@ void GalerkinMG::galerkin(std::int32_t p) {
       const int J0 = std::max(0, (Y - 1) >> 1), J1 = std::min(B - 1, (Y + 1) >> 1);
       const int R = radius(q), D = 2 * R + 1;
       const double* sf = stencil(q) + std::size_t(i + j * B) * C * C * D * D;
-      // the coarse cells the row reaches (a bound): none folded, the product separates
+      // the coarse cells the row reaches (a bound), ghosts beyond a side included
       const int x0 = ((X - R) >> 1) - 1, y0 = ((Y - R) >> 1) - 1;
-      const int W = R == 1 ? spread_width<1>() : spread_width<2>();
-      const bool folded =
-          (x0 < 0 && side.w) || (x0 + W > B && side.e) || (y0 < 0 && side.s) || (y0 + W > B && side.n);
-      for (int m = 0; m < C; ++m) {
-        const double* fold_m = t_.cells(fold_[static_cast<std::size_t>(m)], p);
-        double wr[2][2];
-        bool any = false;
-        for (int J = J0; J <= J1; ++J)
-          for (int I = I0; I <= I1; ++I) {
-            wr[J - J0][I - I0] = restriction_weight(X, Y, I, J, B, P, side, fold_m);
-            any = any || wr[J - J0][I - I0] != 0.0;
-          }
-        if (!any) continue;
-        for (int n = 0; n < C; ++n) {
-          const double* s = sf + (std::size_t(m) * C + n) * D * D;
-          if (!folded) {
-            double row[spread_width<2>() * spread_width<2>()];
-            R == 1 ? spread_row<1>(s, X, Y, x0, y0, row) : spread_row<2>(s, X, Y, x0, y0, row);
-            for (int J = J0; J <= J1; ++J)
-              for (int I = I0; I <= I1; ++I) {
-                const double w = wr[J - J0][I - I0];
-                if (w == 0.0) continue;
-                double* a = out + (std::size_t(I + J * B) * C * C + std::size_t(m) * C + n) * 25;
-                // the row's entries within the coarse stencil's reach, |dx|, |dy| <= 2
-                const int c0 = std::max(0, I - 2 - x0), c1 = std::min(W - 1, I + 2 - x0);
-                const int r0 = std::max(0, J - 2 - y0), r1 = std::min(W - 1, J + 2 - y0);
-                for (int r = r0; r <= r1; ++r) {
-                  double* ar = a + (y0 + r - J + 2) * 5 + x0 - I + 2;
-                  const double* rr = row + r * W;
-                  for (int c = c0; c <= c1; ++c) ar[c] += w * rr[c];
-                }
-              }
-            continue;
-          }
-          const double* fold = t_.cells(fold_[static_cast<std::size_t>(n)], p);
-          for (int J = J0; J <= J1; ++J)
-            for (int I = I0; I <= I1; ++I) {
-              const double w = wr[J - J0][I - I0];
-              if (w == 0.0) continue;
-              double* a = out + (std::size_t(I + J * B) * C * C + std::size_t(m) * C + n) * 25;
-              for (int oy = -R; oy <= R; ++oy)
-                for (int ox = -R; ox <= R; ++ox) {
-                  const double v = s[(oy + R) * D + ox + R];
-                  if (v == 0.0) continue;
-                  bilinear_cells(X + ox, Y + oy, B, P, side, fold, [&](int Px, int Py, double wb) {
-                    a[(Py - J + 2) * 5 + (Px - I + 2)] += w * v * wb;
-                  });
-                }
-            }
-        }
-      }
+      // the row's product and fold for the fine stencils' radius (1: leaves, 2: refined)
+      R == 1 ? add_fine_row<1>(t_, C, fold_, p, X, Y, sf, x0, y0, I0, I1, J0, J1, side, out)
+             : add_fine_row<2>(t_, C, fold_, p, X, Y, sf, x0, y0, I0, I1, J0, J1, side, out);
     }
 }
 
