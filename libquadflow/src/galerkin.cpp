@@ -388,17 +388,23 @@ void relax_block(const double* st, double* const* e, const double* const* f, int
       const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj;
       const std::ptrdiff_t c = i + j * P;
       const double* sc = st + std::size_t(i + j * B) * C * C * D * D;
+      // each component's neighbourhood read once for the C rows that couple to it; each
+      // coupling's sum over the offsets in the same order as ever
+      double sum[C][C] = {};
+      for (int n = 0; n < C; ++n) {
+        const double* v = e[n] + c;
+        for (int oy = -R; oy <= R; ++oy)
+          for (int ox = -R; ox <= R; ++ox) {
+            const double value = v[ox + oy * P];
+            for (int m = 0; m < C; ++m) sum[m][n] += sc[(m * C + n) * D * D + (oy + R) * D + ox + R] * value;
+          }
+      }
       double rhs[C], diag[C][C];
       for (int m = 0; m < C; ++m) {
         rhs[m] = f[m][c];
         for (int n = 0; n < C; ++n) {
-          const double* s = sc + (m * C + n) * D * D;
-          const double* v = e[n] + c;
-          double sum = 0.0;
-          for (int oy = -R; oy <= R; ++oy)
-            for (int ox = -R; ox <= R; ++ox) sum += s[(oy + R) * D + ox + R] * v[ox + oy * P];
-          diag[m][n] = s[R * D + R];
-          rhs[m] -= sum - diag[m][n] * v[0];
+          diag[m][n] = sc[(m * C + n) * D * D + R * D + R];
+          rhs[m] -= sum[m][n] - diag[m][n] * e[n][c];
         }
       }
       if constexpr (C == 1) {
