@@ -56,8 +56,8 @@ inline void bilinear_cells(int X, int Y, int B, std::ptrdiff_t P, const Sides& s
 /// cell, 1/4 on the next one towards it), so A P = Wy^T (s Wx): two small dense products,
 /// each output a short sum, where spreading coupling by coupling chains its updates through
 /// the same few memory words. Near a side the row's ghosts are then folded (add_fine_row):
-/// the fold is linear, so folding the row equals folding each coupling's cells, and the
-/// rows of the side blocks, spread coupling by coupling before, took half the products' time.
+/// the fold is linear, so folding the row equals folding each coupling's cells, at the cost
+/// of one pass over the row (most of the silo's coarse blocks touch a side).
 template <int R> constexpr int spread_width() { return R + 3; }
 /// P's 1D weights for the row of fine cell (X, Y) over the window from (x0, y0): wx[o][c]
 /// is the weight of window column c for the fine cell at offset o (the same for any block
@@ -388,8 +388,8 @@ void relax_block(const double* st, double* const* e, const double* const* f, int
       const int i = reverse ? B - 1 - ii : ii, j = reverse ? B - 1 - jj : jj;
       const std::ptrdiff_t c = i + j * P;
       const double* sc = st + std::size_t(i + j * B) * C * C * D * D;
-      // each component's neighbourhood read once for the C rows that couple to it; each
-      // coupling's sum over the offsets in the same order as ever
+      // each component's neighbourhood read once for the C rows that couple to it, each
+      // coupling's sum formed over the offsets in (oy, ox) order
       double sum[C][C] = {};
       for (int n = 0; n < C; ++n) {
         const double* v = e[n] + c;
