@@ -408,7 +408,7 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
 // cells and reads its children's; its ring fill writes only its ring and reads same-level
 // interiors and its parent's ring, finished one level up. No reduction, so the bits do not
 // depend on the thread count.
-void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo) {
+void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo, std::int32_t rings_from) {
   if (halo.depth < 1 || halo.depth > G)
     throw std::invalid_argument("Tree::fill_ghosts: halo depth " + std::to_string(halo.depth) +
                                 " not in [1, 2]");
@@ -427,7 +427,9 @@ void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo) {
     for_each_owned_block(
         topo_, plan.fill_order.data() + b0, b1 - b0,
         [&](std::int32_t b) {
-          fill_block_ghosts(f, b, plan.leaf[static_cast<std::size_t>(b)] ? halo : inner);
+          const bool leaf = plan.leaf[static_cast<std::size_t>(b)];
+          if (leaf && b < rings_from) return;
+          fill_block_ghosts(f, b, leaf ? halo : inner);
         },
         ghost_serial_max);
   }

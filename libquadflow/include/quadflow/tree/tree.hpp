@@ -236,7 +236,11 @@ public:
   /// adaptation; call it from one thread).
   const FillPlan& cut_plan(int k) const;
   /// Fill the rings of the cut's leaves as `plan` says (fill_ghosts(f) uses the tree's own).
-  void fill_ghosts(Scalar f, const FillPlan& plan, Halo halo = {});
+  /// Only the leaves stored from block `rings_from` on take their rings (the cut at level k
+  /// with topology().level_begin(k): its own level's, for a relaxation that leaves the
+  /// coarser leaves as they are; a leaf's ring is read by that leaf alone); the blocks below
+  /// the cut, which they are prolonged from, are filled in full.
+  void fill_ghosts(Scalar f, const FillPlan& plan, Halo halo = {}, std::int32_t rings_from = 0);
   /// Fill the ghost rings of every block of tree level k, assuming the blocks of level k
   /// and the rings of level k - 1 hold their values (the multigrid's per-level fill).
   void fill_ghosts_level(Scalar f, int k, Halo halo = {});
