@@ -365,14 +365,19 @@ void GalerkinMG::relax(int k, bool reverse) {
   relax_blocks(nullptr, topo.level_begin(k), topo.level_begin(k + 1) - topo.level_begin(k), reverse);
 }
 
-void GalerkinMG::relax_cut(int k, bool refined_only, Halo leaves_halo, std::int32_t rings_from) {
-  const auto& plan = t_.cut_plan(k);
+void GalerkinMG::relax_cut(int k, bool refined_only, Halo leaves_halo, bool coarser) {
+  const auto& plan = coarser ? t_.cut_plan(k) : t_.level_plan(k);
   const auto& blocks = refined_only ? cut_refined_[static_cast<std::size_t>(k)] : plan.leaves;
+  // the refined blocks are of level k; without `coarser`, so are the leaves relaxed
+  const auto first = refined_only || coarser
+                         ? blocks.begin()
+                         : std::lower_bound(blocks.begin(), blocks.end(), t_.topology().level_begin(k));
   // the stencils here reach two cells; a cut with no refined block to relax (the finest)
   // needs only the ring the caller's leaves read
   const Halo halo = refined_only && blocks.empty() ? leaves_halo : Halo{2, true};
-  for (const auto f : e_) t_.fill_ghosts(f, plan, halo, rings_from);
-  relax_blocks(blocks.data(), 0, static_cast<std::int64_t>(blocks.size()), false);
+  for (const auto f : e_) t_.fill_ghosts(f, plan, halo);
+  relax_blocks(blocks.data() + (first - blocks.begin()), 0, static_cast<std::int64_t>(blocks.end() - first),
+               false);
 }
 
 namespace {

@@ -349,15 +349,14 @@ template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op
 }
 
 void Poisson::relax(int k, bool coarser, bool refined) {
-  const auto& plan = t_.cut_plan(k);
+  // without the coarser leaves, only the level's own rings: the others are not read
+  const auto& plan = coarser ? t_.cut_plan(k) : t_.level_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the 5-point formula here
-  // (without the coarser leaves, only the level's own rings: the others are not read)
-  const std::int32_t rings_from = coarser ? 0 : t_.topology().level_begin(k);
   if (galerkin_mode_ && refined)
-    galerkin_->relax_cut(k, true, five_point, rings_from);
+    galerkin_->relax_cut(k, true, five_point, coarser);
   else
-    t_.fill_ghosts(e_, plan, five_point, rings_from);
+    t_.fill_ghosts(e_, plan, five_point);
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
   for_each_cut_leaf(t_, blocks, k, coarser, [&](std::int32_t b) {
     double* e = t_.cells(e_, b);

@@ -102,6 +102,7 @@ std::size_t Tree::memory_bytes() const {
                       owned_.capacity() * sizeof(OwnedFaces) + plan_.bytes() +
                       spare_.capacity() * sizeof(double);
   for (const auto& p : cut_plans_) bytes += p.bytes();
+  for (const auto& p : level_plans_) bytes += p.bytes();
   for (const auto& f : cells_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
   for (const auto& f : faces_) bytes += sizeof(f) + f.data.capacity() * sizeof(double);
   return bytes;
@@ -135,6 +136,7 @@ void Tree::derive_caches() {
 
   plan_ = plan_fill(topo_.depth());
   cut_plans_.clear();
+  level_plans_.clear();
 }
 
 // The plan for the tree cut at level k (its leaves: the blocks of level k and the leaves
@@ -148,7 +150,8 @@ void Tree::derive_caches() {
 //   refined child there would put leaves two levels apart), so deeper restriction would only
 //   pay for values nobody reads. Tree.FillGhostsReadsOnlyWhatItRestricts checks this with NaN
 //   planted in every unrestricted refined block.
-Tree::FillPlan Tree::plan_fill(int k) const {
+//   With own_level_only, the rings to fill start from the cut's level-k blocks alone.
+Tree::FillPlan Tree::plan_fill(int k, bool own_level_only) const {
   const auto n = static_cast<std::size_t>(topo_.level_begin(k + 1));
   FillPlan plan;
   plan.leaf.assign(n, 0);
@@ -156,6 +159,8 @@ Tree::FillPlan Tree::plan_fill(int k) const {
     plan.leaf[b] =
         topo_.key(static_cast<std::int32_t>(b)).level == k || topo_.is_leaf(static_cast<std::int32_t>(b));
   std::vector<char> fill(plan.leaf), restrict(n, 0);
+  if (own_level_only)
+    for (std::size_t b = 0; b < static_cast<std::size_t>(topo_.level_begin(k)); ++b) fill[b] = 0;
   for (auto b = static_cast<std::int32_t>(n) - 1; b >= 0; --b) {
     if (!fill[b]) continue;
     for (int d = 0; d < Topo::neighbourhood; ++d)
@@ -194,6 +199,15 @@ const Tree::FillPlan& Tree::cut_plan(int k) const {
     cut_plans_.assign(topo_.depth() + 1, {});
   auto& plan = cut_plans_[static_cast<std::size_t>(k)];
   if (plan.leaf.empty()) plan = plan_fill(k);
+  return plan;
+}
+
+const Tree::FillPlan& Tree::level_plan(int k) const {
+  if (k < 0 || k > topo_.depth()) throw std::invalid_argument("Tree::level_plan: level out of range");
+  if (level_plans_.size() != static_cast<std::size_t>(topo_.depth()) + 1)
+    level_plans_.assign(topo_.depth() + 1, {});
+  auto& plan = level_plans_[static_cast<std::size_t>(k)];
+  if (plan.leaf.empty()) plan = plan_fill(k, true);
   return plan;
 }
 
@@ -408,7 +422,7 @@ void Tree::boundary_ghosts(const CellField& cf, double* a, std::int32_t b, Halo 
 // cells and reads its children's; its ring fill writes only its ring and reads same-level
 // interiors and its parent's ring, finished one level up. No reduction, so the bits do not
 // depend on the thread count.
-void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo, std::int32_t rings_from) {
+void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo) {
   if (halo.depth < 1 || halo.depth > G)
     throw std::invalid_argument("Tree::fill_ghosts: halo depth " + std::to_string(halo.depth) +
                                 " not in [1, 2]");
@@ -427,9 +441,7 @@ void Tree::fill_ghosts(Scalar f, const FillPlan& plan, Halo halo, std::int32_t r
     for_each_owned_block(
         topo_, plan.fill_order.data() + b0, b1 - b0,
         [&](std::int32_t b) {
-          const bool leaf = plan.leaf[static_cast<std::size_t>(b)];
-          if (leaf && b < rings_from) return;
-          fill_block_ghosts(f, b, leaf ? halo : inner);
+          fill_block_ghosts(f, b, plan.leaf[static_cast<std::size_t>(b)] ? halo : inner);
         },
         ghost_serial_max);
   }

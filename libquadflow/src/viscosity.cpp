@@ -373,17 +373,16 @@ void Viscosity::restrict_residual() {
 void Viscosity::relax(int k, bool coarser, bool refined) {
   const int B = t_.block_size();
   const auto P = t_.stride();
-  const auto& plan = t_.cut_plan(k);
+  // without the coarser leaves, only the level's own rings: the others are not read
+  const auto& plan = coarser ? t_.cut_plan(k) : t_.level_plan(k);
   // on Galerkin coarse levels the refined blocks relax on their stored stencils, the leaves
   // on the equations here (their stencils are the same operator, read from 5 coefficients
   // per cell instead of 36)
-  // (without the coarser leaves, only the level's own rings: the others are not read)
-  const std::int32_t rings_from = coarser ? 0 : t_.topology().level_begin(k);
   if (galerkin_mode_ && refined) {
-    galerkin_->relax_cut(k, true, stencil_halo, rings_from);
+    galerkin_->relax_cut(k, true, stencil_halo, coarser);
   } else {
-    t_.fill_ghosts(e_.x, plan, stencil_halo, rings_from);
-    t_.fill_ghosts(e_.y, plan, stencil_halo, rings_from);
+    t_.fill_ghosts(e_.x, plan, stencil_halo);
+    t_.fill_ghosts(e_.y, plan, stencil_halo);
   }
   const auto& blocks = galerkin_mode_ ? galerkin_->leaves_of_cut(k) : plan.leaves;
   for_each_cut_leaf(t_, blocks, k, coarser, [&](std::int32_t b) {

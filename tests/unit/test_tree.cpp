@@ -304,3 +304,63 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
         }
   }
 }
+
+TEST(Tree, LevelPlanFillsTheLevelsRingsAsTheCutPlan) {
+  // For every cut of random adaptive trees, with NaN in every block that is not a leaf of
+  // the cut and in every ring: the level plan must give the rings of the cut's level-k
+  // blocks the same bits as the whole cut's plan, so it may read only what it fills and
+  // restricts itself, and it must leave the coarser leaves' rings alone.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    const int B = trial % 2 == 0 ? 4 : 2;
+    qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1, trial % 3 == 0, trial % 4 == 0}, {B, 9});
+    for (int n = 0; n < 10; ++n) {
+      std::vector<Decision> d(static_cast<std::size_t>(t.blocks()), Decision::keep);
+      for (const auto b : t.leaves()) {
+        const double r = u(rng);
+        d[b] = r < 0.35 ? Decision::refine : r > 0.85 ? Decision::coarsen : Decision::keep;
+      }
+      t.adapt(d);
+    }
+    ASSERT_GE(t.topology().depth(), 4);
+    auto a = t.add_scalar("a");
+    auto ref = t.add_scalar("ref");
+    for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
+      const bool periodic = qf::normal_direction(side) == 0 ? t.domain().periodic_x : t.domain().periodic_y;
+      if (periodic) continue;
+      t.set_bc(a, side, qf::neumann(0.25));
+      t.set_bc(ref, side, qf::neumann(0.25));
+    }
+    const auto& topo = t.topology();
+    for (int k = 1; k <= topo.depth(); ++k) {
+      const auto& cut = t.cut_plan(k);
+      for (std::int32_t b = 0; b < t.blocks(); ++b)
+        for (int j = -2; j < B + 2; ++j)
+          for (int i = -2; i < B + 2; ++i) {
+            const double v = u(rng);
+            const bool interior = i >= 0 && i < B && j >= 0 && j < B;
+            const bool cut_leaf = b < static_cast<std::int32_t>(cut.leaf.size()) && cut.leaf[b];
+            t.at(a, b, i, j) = interior && cut_leaf ? v : std::nan("");
+            t.at(ref, b, i, j) = v;
+          }
+      t.fill_ghosts(ref, cut, qf::Halo{2, true});
+      t.fill_ghosts(a, t.level_plan(k), qf::Halo{2, true});
+      for (const auto b : cut.leaves)
+        for (int j = -2; j < B + 2; ++j)
+          for (int i = -2; i < B + 2; ++i) {
+            const double x = t.at(a, b, i, j), y = t.at(ref, b, i, j);
+            const bool interior = i >= 0 && i < B && j >= 0 && j < B;
+            if (b >= topo.level_begin(k) || interior) {
+              ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0)
+                  << "trial " << trial << " cut " << k << " block " << b << " cell " << i << "," << j << ": "
+                  << x << " vs " << y;
+              ++compared;
+            } else
+              ASSERT_TRUE(std::isnan(x)) << "a coarser leaf's ring was filled: cut " << k << " block " << b;
+          }
+    }
+  }
+  EXPECT_GT(compared, 10000);
+}

@@ -67,10 +67,9 @@ public:
   /// the tree cut at level k (its level-k blocks and the coarser leaves, relaxed together
   /// with the cut's ghosts; only its refined blocks with `refined_only`, the caller relaxing
   /// the leaves on its own formula with the ghosts filled here, at least `leaves_halo`
-  /// deep; only the rings of the leaves stored from block `rings_from` on, as
-  /// Tree::fill_ghosts), and the exact solve of level 0 (f into e).
-  void relax_cut(int k, bool refined_only = false, Halo leaves_halo = Halo{2, true},
-                 std::int32_t rings_from = 0);
+  /// deep; without `coarser`, the rings of the cut's level-k blocks only, Tree::level_plan),
+  /// and the exact solve of level 0 (f into e).
+  void relax_cut(int k, bool refined_only = false, Halo leaves_halo = Halo{2, true}, bool coarser = true);
   void solve_level0();
   /// the leaf blocks of the cut at level k
   const std::vector<std::int32_t>& leaves_of_cut(int k) const {

@@ -235,12 +235,12 @@ public:
   /// The plan of the tree cut at tree level k (made on first use, kept until the next
   /// adaptation; call it from one thread).
   const FillPlan& cut_plan(int k) const;
+  /// The plan of the same cut that fills the rings of its level-k blocks only, with the
+  /// rings and restrictions they are prolonged from: what a relaxation that leaves the
+  /// coarser leaves as they are reads (a leaf's ring is read by that leaf alone).
+  const FillPlan& level_plan(int k) const;
   /// Fill the rings of the cut's leaves as `plan` says (fill_ghosts(f) uses the tree's own).
-  /// Only the leaves stored from block `rings_from` on take their rings (the cut at level k
-  /// with topology().level_begin(k): its own level's, for a relaxation that leaves the
-  /// coarser leaves as they are; a leaf's ring is read by that leaf alone); the blocks below
-  /// the cut, which they are prolonged from, are filled in full.
-  void fill_ghosts(Scalar f, const FillPlan& plan, Halo halo = {}, std::int32_t rings_from = 0);
+  void fill_ghosts(Scalar f, const FillPlan& plan, Halo halo = {});
   /// Fill the ghost rings of every block of tree level k, assuming the blocks of level k
   /// and the rings of level k - 1 hold their values (the multigrid's per-level fill).
   void fill_ghosts_level(Scalar f, int k, Halo halo = {});
@@ -285,7 +285,7 @@ private:
   };
 
   void derive_caches();
-  FillPlan plan_fill(int k) const;
+  FillPlan plan_fill(int k, bool own_level_only = false) const;
   SideBC& side_bc(Scalar f, Side s);
   void sync_leaves(FaceVector f, bool xfaces, bool yfaces);
   void prolong_block_faces(FaceVector f, std::int32_t b);
@@ -302,10 +302,11 @@ private:
   std::vector<double> h_; // cell size per tree level
   std::vector<CellField> cells_;
   std::vector<FaceField> faces_;
-  std::vector<OwnedFaces> owned_;           // per block (meaningful for leaves)
-  FillPlan plan_;                           // the fill of the leaves' rings
-  mutable std::vector<FillPlan> cut_plans_; // per cut level, made on demand
-  Array spare_;                             // rebuild's transfer target, kept between calls
+  std::vector<OwnedFaces> owned_;             // per block (meaningful for leaves)
+  FillPlan plan_;                             // the fill of the leaves' rings
+  mutable std::vector<FillPlan> cut_plans_;   // per cut level, made on demand
+  mutable std::vector<FillPlan> level_plans_; // the same, the level's own rings only
+  Array spare_;                               // rebuild's transfer target, kept between calls
 };
 
 template <class F> AdaptStats Tree::adapt_cells(F&& decide) {
