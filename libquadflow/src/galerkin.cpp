@@ -59,38 +59,55 @@ inline void bilinear_cells(int X, int Y, int B, std::ptrdiff_t P, const Sides& s
 /// the fold is linear, so folding the row equals folding each coupling's cells, at the cost
 /// of one pass over the row (most of the silo's coarse blocks touch a side).
 template <int R> constexpr int spread_width() { return R + 3; }
-/// P's 1D weights for the row of fine cell (X, Y) over the window from (x0, y0): wx[o][c]
-/// is the weight of window column c for the fine cell at offset o (the same for any block
-/// component, so formed once a fine cell).
-template <int R> struct SpreadWeights {
-  double wx[2 * R + 1][spread_width<R>()] = {}, wy[2 * R + 1][spread_width<R>()] = {};
-  SpreadWeights(int X, int Y, int x0, int y0) {
-    for (int o = -R; o <= R; ++o) {
-      const int x = X + o, y = Y + o;
-      wx[o + R][(x >> 1) - x0] += 0.75;
-      wx[o + R][(x >> 1) + ((x & 1) ? 1 : -1) - x0] += 0.25;
-      wy[o + R][(y >> 1) - y0] += 0.75;
-      wy[o + R][(y >> 1) + ((y & 1) ? 1 : -1) - y0] += 0.25;
-    }
-  }
-};
-template <int R> inline void spread_row(const double* s, const SpreadWeights<R>& weights, double* out) {
+/// floor(v / 2)
+constexpr int half_floor(int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); }
+/// P's 1D weights for the fine cell at offset o of a fine cell of parity Par (its row's
+/// window starting at ((X - R) >> 1) - 1): 3/4 on window column near_column, 1/4 on
+/// far_column. They depend on the parity alone, so they are constants of the compiled
+/// product, and each product term that a zero weight would make is never formed.
+template <int R, int Par> constexpr int near_column(int o) {
+  return half_floor(Par + o) - half_floor(Par - R) + 1;
+}
+template <int R, int Par> constexpr int far_column(int o) {
+  return near_column<R, Par>(o) + (((Par + o) & 1) ? 1 : -1);
+}
+/// The row for a fine cell of parities (PX, PY): every output the sum of its nonzero terms
+/// in the order of the dense products Wy^T (s Wx).
+template <int R, int PX, int PY> inline void spread_row(const double* s, double* out) {
   constexpr int D = 2 * R + 1, W = spread_width<R>();
-  const auto& wx = weights.wx;
-  const auto& wy = weights.wy;
-  double t[D][W];
+  double t[D][W] = {};
+#pragma GCC unroll 8
   for (int oy = 0; oy < D; ++oy)
-    for (int c = 0; c < W; ++c) {
-      double sum = 0.0;
-      for (int ox = 0; ox < D; ++ox) sum += s[oy * D + ox] * wx[ox][c];
-      t[oy][c] = sum;
+#pragma GCC unroll 8
+    for (int ox = 0; ox < D; ++ox) {
+      const double v = s[oy * D + ox];
+      t[oy][near_column<R, PX>(ox - R)] += v * 0.75;
+      t[oy][far_column<R, PX>(ox - R)] += v * 0.25;
     }
-  for (int r = 0; r < W; ++r)
+  for (int k = 0; k < W * W; ++k) out[k] = 0.0;
+#pragma GCC unroll 8
+  for (int oy = 0; oy < D; ++oy)
+#pragma GCC unroll 8
     for (int c = 0; c < W; ++c) {
-      double sum = 0.0;
-      for (int oy = 0; oy < D; ++oy) sum += wy[oy][r] * t[oy][c];
-      out[r * W + c] = sum;
+      out[near_column<R, PY>(oy - R) * W + c] += 0.75 * t[oy][c];
+      out[far_column<R, PY>(oy - R) * W + c] += 0.25 * t[oy][c];
     }
+}
+template <int R> inline void spread_row(const double* s, int X, int Y, double* out) {
+  switch ((X & 1) + 2 * (Y & 1)) {
+  case 0:
+    spread_row<R, 0, 0>(s, out);
+    break;
+  case 1:
+    spread_row<R, 1, 0>(s, out);
+    break;
+  case 2:
+    spread_row<R, 0, 1>(s, out);
+    break;
+  default:
+    spread_row<R, 1, 1>(s, out);
+    break;
+  }
 }
 
 /// Full weighting, the row of R = P^T / 4 for coarse cell (I, J): fine cell (X, Y)'s weight.
@@ -270,7 +287,6 @@ void add_fine_row(const Tree& t, int C, const std::vector<Scalar>& fold_of, std:
   constexpr int D = 2 * R + 1, W = spread_width<R>();
   const bool folded =
       (x0 < 0 && side.w) || (x0 + W > B && side.e) || (y0 < 0 && side.s) || (y0 + W > B && side.n);
-  const SpreadWeights<R> weights(X, Y, x0, y0);
   for (int m = 0; m < C; ++m) {
     const double* fold_m = t.cells(fold_of[static_cast<std::size_t>(m)], p);
     // the restriction weights of the cell for those coarse cells, restriction_weight's
@@ -289,7 +305,7 @@ void add_fine_row(const Tree& t, int C, const std::vector<Scalar>& fold_of, std:
     for (int n = 0; n < C; ++n) {
       const double* s = sf + (std::size_t(m) * C + n) * D * D;
       double row[W * W];
-      spread_row<R>(s, weights, row);
+      spread_row<R>(s, X, Y, row);
       if (folded) {
         // the row's coarse ghosts beyond a side moved onto the cells they mirror, times
         // their factors (component n's): the fold of bilinear_cells, applied to the row
