@@ -54,6 +54,68 @@ inline double along_face(const double* m, std::ptrdiff_t step, int sign) {
   return m[0] + sign * (m[step] - m[-step]) * 0.125 + (m[step] - 2.0 * m[0] + m[-step]) * (1.0 / 32.0);
 }
 
+/// The same Gauss-Seidel sweep for a block beside a coarser neighbour (jw .. jn: which of its
+/// faces are resolution jumps; cp its parent's cells, (ox, oy) its offset in the parent's
+/// frame). A jump face's ghost is jump_ghost of the cell, the next one inwards and the coarse
+/// value along the face (for_each_equation's formula): its coupling to the cell itself moves
+/// to the diagonal, to the next cell into the row's terms (or, at the east face, onto the
+/// west neighbour's weight: that cell is the one just updated), and the coarse value into
+/// the row's constant part.
+inline void relax_jump_block(double* e, const double* r, const double* ax, const double* ay,
+                             const double* lam, int B, std::ptrdiff_t P, double h2, bool jw, bool je, bool js,
+                             bool jn, const double* cp, int ox, int oy) {
+  constexpr int most = 64; // Tree's largest block side
+  double rest[most], west_weight[most], inverse[most];
+  for (int j = 0; j < B; ++j) {
+    const int row = j * static_cast<int>(P);
+    const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
+    for (int i = 0; i < B; ++i) {
+      const int c = i + row;
+      const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
+      const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+      const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+      double sum = -h2 * r[c], west_coupling = 0.0, diag = -(lam ? lam[c] * h2 : 0.0);
+      if (jw && i == 0) {
+        sum += aw * (-0.2 * e[c + 1] + (8.0 / 15.0) * along_face(cp - 1 + cj * P, P, sy));
+        diag += aw / 3.0;
+      } else {
+        west_coupling += aw;
+        diag += aw;
+      }
+      if (je && i == B - 1) {
+        west_coupling += -0.2 * ae;
+        sum += ae * (8.0 / 15.0) * along_face(cp + ((B + ox) >> 1) + cj * P, P, sy);
+        diag += ae / 3.0;
+      } else {
+        sum += ae * e[c + 1];
+        diag += ae;
+      }
+      if (js && j == 0) {
+        sum += as * (-0.2 * e[c + P] + (8.0 / 15.0) * along_face(cp + ci - P, 1, sx));
+        diag += as / 3.0;
+      } else {
+        sum += as * e[c - P];
+        diag += as;
+      }
+      if (jn && j == B - 1) {
+        sum += an * (-0.2 * e[c - P] + (8.0 / 15.0) * along_face(cp + ci + ((B + oy) >> 1) * P, 1, sx));
+        diag += an / 3.0;
+      } else {
+        sum += an * e[c + P];
+        diag += an;
+      }
+      rest[i] = sum;
+      west_weight[i] = west_coupling;
+      inverse[i] = 1.0 / diag;
+    }
+    double left = e[row - 1];
+    for (int i = 0; i < B; ++i) {
+      left = (rest[i] + west_weight[i] * left) * inverse[i];
+      e[i + row] = left;
+    }
+  }
+}
+
 /// The ghost of a fine cell across a resolution jump, quadratic along the normal through
 /// the fine cells at h/2 (inner) and 3h/2 (next) from the face and the coarse value at h
 /// beyond it, taken at h/2 beyond the face: weights -1/5, 2/3, 8/15.
@@ -370,8 +432,13 @@ void Poisson::relax(int k, bool coarser, bool refined) {
                            h2);
       return;
     }
-    const auto update = [&](int c, double off, double diag) { e[c] = (off - h2 * r[c]) / diag; };
-    for_each_equation(b, e_, update);
+    const auto& key = t_.topology().key(b);
+    relax_jump_block(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b),
+                     lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, t_.block_size(), t_.stride(), h2,
+                     nb[west] == Tree::Topo::missing, nb[east] == Tree::Topo::missing,
+                     nb[south] == Tree::Topo::missing, nb[north] == Tree::Topo::missing,
+                     t_.cells(e_, t_.topology().parent(b)), (key.x[0] & 1) * t_.block_size(),
+                     (key.x[1] & 1) * t_.block_size());
   });
 }
 
