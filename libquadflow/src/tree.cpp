@@ -289,6 +289,20 @@ void Tree::prolong_ghosts(CellField& cf, std::int32_t b, int x0, int x1, int y0,
         q[P_ + 1] = kids[3];
       }
     }
+  } else if (cf.ops.prolongation == prolong_bilinear && !cf.ops.weighted && aligned) {
+    // the default on whole families: each quadrant's formula with its signs constant, the
+    // index work done once a coarse cell (the same values as cell by cell)
+    for (int j = y0; j < y1; j += 2) {
+      const int cj = (j + oy) >> 1;
+      for (int i = x0; i < x1; i += 2) {
+        const double* c = coarse + ((i + ox) >> 1) + cj * P_;
+        double* q = fine + i + j * P_;
+        q[0] = prolong_bilinear(c, P_, -1, -1);
+        q[1] = prolong_bilinear(c, P_, 1, -1);
+        q[P_] = prolong_bilinear(c, P_, -1, 1);
+        q[P_ + 1] = prolong_bilinear(c, P_, 1, 1);
+      }
+    }
   } else if (cf.ops.weighted && cf.ops.weight >= 0) {
     // the weight field's coarse cells at the same place (every field has the same layout)
     const double* weight = cells_[static_cast<std::size_t>(cf.ops.weight)].data.data() + p * S_ + G * P_ + G;
