@@ -53,9 +53,9 @@ inline void bilinear_cells(int X, int Y, int B, std::ptrdiff_t P, const Sides& s
 /// One fine cell's row of A P before any fold: its stencil s (radius R, (2R + 1)^2
 /// couplings), spread by the bilinear P onto the W x W coarse cells from (x0, y0), ghosts
 /// beyond a side included, into out. P is a product of 1D weights (3/4 on the cell's coarse
-/// cell, 1/4 on the next one towards it), so A P = Wy^T (s Wx): two small dense products,
-/// each output a short sum, where spreading coupling by coupling chains its updates through
-/// the same few memory words. Near a side the row's ghosts are then folded (add_fine_row):
+/// cell, 1/4 on the next one towards it), so A P = Wy^T (s Wx): two small products, each
+/// output a short sum, where spreading coupling by coupling chains its updates through the
+/// same few memory words. Near a side the row's ghosts are then folded (add_fine_row):
 /// the fold is linear, so folding the row equals folding each coupling's cells, at the cost
 /// of one pass over the row (most of the silo's coarse blocks touch a side).
 template <int R> constexpr int spread_width() { return R + 3; }
