@@ -54,51 +54,75 @@ inline double along_face(const double* m, std::ptrdiff_t step, int sign) {
   return m[0] + sign * (m[step] - m[-step]) * 0.125 + (m[step] - 2.0 * m[0] + m[-step]) * (1.0 / 32.0);
 }
 
+/// The ghost of a fine cell across a resolution jump, quadratic along the normal through
+/// the fine cells at h/2 (inner) and 3h/2 (next) from the face and the coarse value at h
+/// beyond it, taken at h/2 beyond the face: weights -1/5, 2/3, 8/15. A face's coupling
+/// alpha (ghost - inner) is thus alpha (jump_next next + jump_coarse coarse) - alpha / 3
+/// inner: the cell's own share goes to the diagonal.
+constexpr double jump_next = -0.2, jump_inner = 2.0 / 3.0, jump_coarse = 8.0 / 15.0;
+inline double jump_ghost(double inner, double next, double coarse) {
+  return jump_next * next + jump_inner * inner + jump_coarse * coarse;
+}
+
+/// The coarse values a block's jump faces read (along_face), from its parent's cells cp and
+/// its offset (ox, oy) in the parent's frame: beside fine row j on the west and east faces,
+/// fine column i on the south and north ones.
+struct CoarseFaces {
+  const double* cp;
+  int B, ox, oy;
+  std::ptrdiff_t P;
+  double west(int j) const { return along_face(cp - 1 + row(j) * P, P, sign(j + oy)); }
+  double east(int j) const { return along_face(cp + ((B + ox) >> 1) + row(j) * P, P, sign(j + oy)); }
+  double south(int i) const { return along_face(cp + column(i) - P, 1, sign(i + ox)); }
+  double north(int i) const { return along_face(cp + column(i) + ((B + oy) >> 1) * P, 1, sign(i + ox)); }
+
+private:
+  int row(int j) const { return (j + oy) >> 1; }
+  int column(int i) const { return (i + ox) >> 1; }
+  static int sign(int g) { return (g & 1) ? 1 : -1; }
+};
+
 /// The same Gauss-Seidel sweep for a block beside a coarser neighbour (jw .. jn: which of its
-/// faces are resolution jumps; cp its parent's cells, (ox, oy) its offset in the parent's
-/// frame). A jump face's ghost is jump_ghost of the cell, the next one inwards and the coarse
-/// value along the face (for_each_equation's formula): its coupling to the cell itself moves
-/// to the diagonal, to the next cell into the row's terms (or, at the east face, onto the
-/// west neighbour's weight: that cell is the one just updated), and the coarse value into
-/// the row's constant part.
+/// faces are resolution jumps, `coarse` what they read). A jump face's coupling (jump_ghost)
+/// puts the cell's share on the diagonal, the next cell's into the row's terms (or, at the
+/// east face, onto the west neighbour's weight: that cell is the one just updated), and the
+/// coarse value into the row's constant part.
 inline void relax_jump_block(double* e, const double* r, const double* ax, const double* ay,
                              const double* lam, int B, std::ptrdiff_t P, double h2, bool jw, bool je, bool js,
-                             bool jn, const double* cp, int ox, int oy) {
+                             bool jn, const CoarseFaces& coarse) {
   constexpr int most = 64; // Tree's largest block side
   double rest[most], west_weight[most], inverse[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
-    const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
     for (int i = 0; i < B; ++i) {
       const int c = i + row;
-      const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
       const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
       const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
       double sum = -h2 * r[c], west_coupling = 0.0, diag = -(lam ? lam[c] * h2 : 0.0);
       if (jw && i == 0) {
-        sum += aw * (-0.2 * e[c + 1] + (8.0 / 15.0) * along_face(cp - 1 + cj * P, P, sy));
+        sum += aw * (jump_next * e[c + 1] + jump_coarse * coarse.west(j));
         diag += aw / 3.0;
       } else {
         west_coupling += aw;
         diag += aw;
       }
       if (je && i == B - 1) {
-        west_coupling += -0.2 * ae;
-        sum += ae * (8.0 / 15.0) * along_face(cp + ((B + ox) >> 1) + cj * P, P, sy);
+        west_coupling += jump_next * ae;
+        sum += ae * jump_coarse * coarse.east(j);
         diag += ae / 3.0;
       } else {
         sum += ae * e[c + 1];
         diag += ae;
       }
       if (js && j == 0) {
-        sum += as * (-0.2 * e[c + P] + (8.0 / 15.0) * along_face(cp + ci - P, 1, sx));
+        sum += as * (jump_next * e[c + P] + jump_coarse * coarse.south(i));
         diag += as / 3.0;
       } else {
         sum += as * e[c - P];
         diag += as;
       }
       if (jn && j == B - 1) {
-        sum += an * (-0.2 * e[c - P] + (8.0 / 15.0) * along_face(cp + ci + ((B + oy) >> 1) * P, 1, sx));
+        sum += an * (jump_next * e[c - P] + jump_coarse * coarse.north(i));
         diag += an / 3.0;
       } else {
         sum += an * e[c + P];
@@ -114,13 +138,6 @@ inline void relax_jump_block(double* e, const double* r, const double* ax, const
       e[i + row] = left;
     }
   }
-}
-
-/// The ghost of a fine cell across a resolution jump, quadratic along the normal through
-/// the fine cells at h/2 (inner) and 3h/2 (next) from the face and the coarse value at h
-/// beyond it, taken at h/2 beyond the face: weights -1/5, 2/3, 8/15.
-inline double jump_ghost(double inner, double next, double coarse) {
-  return -0.2 * next + (2.0 / 3.0) * inner + (8.0 / 15.0) * coarse;
 }
 
 } // namespace
@@ -232,37 +249,32 @@ double Poisson::residual_of(Scalar u, Scalar rhs_field, Scalar out) {
       return;
     const auto& key = t_.topology().key(b);
     const double* a = t_.cells(u, b);
-    const double* c = t_.cells(u, t_.topology().parent(b));
     const double* ax = t_.face_x(alpha_, b);
     const double* ay = t_.face_y(alpha_, b);
     double* fx = t_.face_x(flux_, b);
     double* fy = t_.face_y(flux_, b);
     const double inv_h = 1.0 / t_.h(b);
-    const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
+    const CoarseFaces coarse{t_.cells(u, t_.topology().parent(b)), B, (key.x[0] & 1) * B, (key.x[1] & 1) * B,
+                             P};
     if (nb[west] == Tree::Topo::missing || nb[east] == Tree::Topo::missing)
       for (int j = 0; j < B; ++j) {
-        const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
         if (nb[west] == Tree::Topo::missing) {
-          const double g = jump_ghost(a[j * P], a[1 + j * P], along_face(c + (-1) + cj * P, P, sy));
+          const double g = jump_ghost(a[j * P], a[1 + j * P], coarse.west(j));
           fx[j * (B + 1)] = ax[j * (B + 1)] * (a[j * P] - g) * inv_h;
         }
         if (nb[east] == Tree::Topo::missing) {
-          const int ci = (B + ox) >> 1;
-          const double g = jump_ghost(a[B - 1 + j * P], a[B - 2 + j * P], along_face(c + ci + cj * P, P, sy));
+          const double g = jump_ghost(a[B - 1 + j * P], a[B - 2 + j * P], coarse.east(j));
           fx[B + j * (B + 1)] = ax[B + j * (B + 1)] * (g - a[B - 1 + j * P]) * inv_h;
         }
       }
     if (nb[south] == Tree::Topo::missing || nb[north] == Tree::Topo::missing)
       for (int i = 0; i < B; ++i) {
-        const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
         if (nb[south] == Tree::Topo::missing) {
-          const double g = jump_ghost(a[i], a[i + P], along_face(c + ci - P, 1, sx));
+          const double g = jump_ghost(a[i], a[i + P], coarse.south(i));
           fy[i] = ay[i] * (a[i] - g) * inv_h;
         }
         if (nb[north] == Tree::Topo::missing) {
-          const int cj = (B + oy) >> 1;
-          const double g =
-              jump_ghost(a[i + (B - 1) * P], a[i + (B - 2) * P], along_face(c + ci + cj * P, 1, sx));
+          const double g = jump_ghost(a[i + (B - 1) * P], a[i + (B - 2) * P], coarse.north(i));
           fy[i + B * B] = ay[i + B * B] * (g - a[i + (B - 1) * P]) * inv_h;
         }
       }
@@ -383,29 +395,25 @@ template <class Op> void Poisson::for_each_equation(std::int32_t b, Scalar f, Op
     return;
   }
   const auto& key = topo.key(b);
-  const double* cp = t_.cells(f, topo.parent(b));
-  const int ox = (key.x[0] & 1) * B, oy = (key.x[1] & 1) * B;
+  const CoarseFaces coarse{t_.cells(f, topo.parent(b)), B, (key.x[0] & 1) * B, (key.x[1] & 1) * B, P};
   for (int j = 0; j < B; ++j)
     for (int i = 0; i < B; ++i) {
       const int c = i + j * P;
       double off = 0.0, diag = -(helmholtz ? lam[c] * h2 : 0.0);
-      auto face = [&](double alpha, bool jump, double neighbour, double next, const double* coarse,
-                      std::ptrdiff_t step, int sign) {
+      // a face's coupling: to its neighbour, or at a jump (coarse_value called) its ghost's
+      auto face = [&](double alpha, bool jump, double neighbour, double next, auto&& coarse_value) {
         if (!jump) {
           off += alpha * neighbour;
           diag += alpha;
         } else {
-          off += alpha * (-0.2 * next + (8.0 / 15.0) * along_face(coarse, step, sign));
+          off += alpha * (jump_next * next + jump_coarse * coarse_value());
           diag += alpha / 3.0;
         }
       };
-      const int gy = j + oy, cj = gy >> 1, sy = (gy & 1) ? 1 : -1;
-      const int gx = i + ox, ci = gx >> 1, sx = (gx & 1) ? 1 : -1;
-      face(ax[i + j * (B + 1)], jw && i == 0, e[c - 1], e[c + 1], cp - 1 + cj * P, P, sy);
-      face(ax[i + 1 + j * (B + 1)], je && i == B - 1, e[c + 1], e[c - 1], cp + ((B + ox) >> 1) + cj * P, P,
-           sy);
-      face(ay[i + j * B], js && j == 0, e[c - P], e[c + P], cp + ci - P, 1, sx);
-      face(ay[i + (j + 1) * B], jn && j == B - 1, e[c + P], e[c - P], cp + ci + ((B + oy) >> 1) * P, 1, sx);
+      face(ax[i + j * (B + 1)], jw && i == 0, e[c - 1], e[c + 1], [&] { return coarse.west(j); });
+      face(ax[i + 1 + j * (B + 1)], je && i == B - 1, e[c + 1], e[c - 1], [&] { return coarse.east(j); });
+      face(ay[i + j * B], js && j == 0, e[c - P], e[c + P], [&] { return coarse.south(i); });
+      face(ay[i + (j + 1) * B], jn && j == B - 1, e[c + P], e[c - P], [&] { return coarse.north(i); });
       op(c, off, diag);
     }
 }
@@ -433,12 +441,13 @@ void Poisson::relax(int k, bool coarser, bool refined) {
       return;
     }
     const auto& key = t_.topology().key(b);
+    const int B = t_.block_size();
+    const CoarseFaces coarse{t_.cells(e_, t_.topology().parent(b)), B, (key.x[0] & 1) * B, (key.x[1] & 1) * B,
+                             t_.stride()};
     relax_jump_block(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b),
-                     lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, t_.block_size(), t_.stride(), h2,
+                     lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, B, t_.stride(), h2,
                      nb[west] == Tree::Topo::missing, nb[east] == Tree::Topo::missing,
-                     nb[south] == Tree::Topo::missing, nb[north] == Tree::Topo::missing,
-                     t_.cells(e_, t_.topology().parent(b)), (key.x[0] & 1) * t_.block_size(),
-                     (key.x[1] & 1) * t_.block_size());
+                     nb[south] == Tree::Topo::missing, nb[north] == Tree::Topo::missing, coarse);
   });
 }
 
