@@ -26,6 +26,28 @@ void refine_circle(qf::Tree& t, double cx, double cy, double r, int times) {
     });
 }
 
+/// Ten rounds of random refinements (35 % of the leaves) and coarsenings (15 %).
+void adapt_at_random(qf::Tree& t, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int n = 0; n < 10; ++n) {
+    std::vector<Decision> d(static_cast<std::size_t>(t.blocks()), Decision::keep);
+    for (const auto b : t.leaves()) {
+      const double r = u(rng);
+      d[b] = r < 0.35 ? Decision::refine : r > 0.85 ? Decision::coarsen : Decision::keep;
+    }
+    t.adapt(d);
+  }
+}
+
+/// The same condition on every side that is not periodic, for each field.
+void set_walls(qf::Tree& t, std::initializer_list<qf::Scalar> fields, const qf::BC& bc) {
+  for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
+    const bool periodic = qf::normal_direction(side) == 0 ? t.domain().periodic_x : t.domain().periodic_y;
+    if (!periodic)
+      for (const auto f : fields) t.set_bc(f, side, bc);
+  }
+}
+
 template <class F> void set_leaves(qf::Tree& t, qf::Scalar s, F&& f) {
   const int B = t.block_size();
   for (const auto b : t.leaves())
@@ -268,14 +290,7 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
   for (int trial = 0; trial < 12; ++trial) {
     const int B = trial % 2 == 0 ? 4 : 2; // at 2, rings as wide as the blocks
     qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1, trial % 3 == 0, trial % 4 == 0}, {B, 9});
-    for (int n = 0; n < 10; ++n) {
-      std::vector<Decision> d(static_cast<std::size_t>(t.blocks()), Decision::keep);
-      for (const auto b : t.leaves()) {
-        const double r = u(rng);
-        d[b] = r < 0.35 ? Decision::refine : r > 0.85 ? Decision::coarsen : Decision::keep;
-      }
-      t.adapt(d);
-    }
+    adapt_at_random(t, rng);
     ASSERT_GE(t.topology().depth(), 4);
     auto a = t.add_scalar("a");
     auto ref = t.add_scalar("ref");
@@ -286,12 +301,7 @@ TEST(Tree, FillGhostsReadsOnlyWhatItRestricts) {
           t.at(a, b, i, j) = t.topology().is_leaf(b) ? v : std::nan("");
           t.at(ref, b, i, j) = v;
         }
-    for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
-      const bool periodic = qf::normal_direction(side) == 0 ? t.domain().periodic_x : t.domain().periodic_y;
-      if (periodic) continue;
-      t.set_bc(a, side, qf::dirichlet(0.5));
-      t.set_bc(ref, side, qf::dirichlet(0.5));
-    }
+    set_walls(t, {a, ref}, qf::dirichlet(0.5));
     t.restrict_all(ref);
     t.fill_ghosts(ref);
     t.fill_ghosts(a);
@@ -316,23 +326,11 @@ TEST(Tree, LevelPlanFillsTheLevelsRingsAsTheCutPlan) {
   for (int trial = 0; trial < 8; ++trial) {
     const int B = trial % 2 == 0 ? 4 : 2;
     qf::Tree t(qf::Domain{0.0, 0.0, 1.0, 2, 1, trial % 3 == 0, trial % 4 == 0}, {B, 9});
-    for (int n = 0; n < 10; ++n) {
-      std::vector<Decision> d(static_cast<std::size_t>(t.blocks()), Decision::keep);
-      for (const auto b : t.leaves()) {
-        const double r = u(rng);
-        d[b] = r < 0.35 ? Decision::refine : r > 0.85 ? Decision::coarsen : Decision::keep;
-      }
-      t.adapt(d);
-    }
+    adapt_at_random(t, rng);
     ASSERT_GE(t.topology().depth(), 4);
     auto a = t.add_scalar("a");
     auto ref = t.add_scalar("ref");
-    for (auto side : {qf::Side::left, qf::Side::right, qf::Side::bottom, qf::Side::top}) {
-      const bool periodic = qf::normal_direction(side) == 0 ? t.domain().periodic_x : t.domain().periodic_y;
-      if (periodic) continue;
-      t.set_bc(a, side, qf::neumann(0.25));
-      t.set_bc(ref, side, qf::neumann(0.25));
-    }
+    set_walls(t, {a, ref}, qf::neumann(0.25));
     const auto& topo = t.topology();
     for (int k = 1; k <= topo.depth(); ++k) {
       const auto& cut = t.cut_plan(k);
