@@ -19,6 +19,17 @@ const int west = Topology<2>::direction({-1, 0}), east = Topology<2>::direction(
 const int south = Topology<2>::direction({0, -1}), north = Topology<2>::direction({0, 1});
 constexpr Halo five_point{1, false};
 
+/// A row's sequential pass, left to right from the ghost west of it: e_i = (rest_i +
+/// west_weight_i e_(i-1)) inverse_i, the row's other terms gathered into rest beforehand.
+inline void solve_row(double* e, const double* rest, const double* west_weight, const double* inverse,
+                      int B) {
+  double left = e[-1];
+  for (int i = 0; i < B; ++i) {
+    left = (rest[i] + west_weight[i] * left) * inverse[i];
+    e[i] = left;
+  }
+}
+
 /// One Gauss-Seidel sweep of a block without a resolution jump around it, row by row, left
 /// to right: e_c = (a_e e_e + a_s e_s + a_n e_n - h^2 r_c + a_w e_w) / diag. Along a row only
 /// the west neighbour changes under an update, so the rest is gathered over the whole row
@@ -39,11 +50,7 @@ inline void relax_interior_block(double* e, const double* r, const double* ax, c
       west_weight[i] = aw;
       inverse[i] = 1.0 / (aw + ae + as + an - (lam ? lam[c] * h2 : 0.0));
     }
-    double left = e[row - 1];
-    for (int i = 0; i < B; ++i) {
-      left = (rest[i] + west_weight[i] * left) * inverse[i];
-      e[i + row] = left;
-    }
+    solve_row(e + row, rest, west_weight, inverse, B);
   }
 }
 
@@ -132,11 +139,7 @@ inline void relax_jump_block(double* e, const double* r, const double* ax, const
       west_weight[i] = west_coupling;
       inverse[i] = 1.0 / diag;
     }
-    double left = e[row - 1];
-    for (int i = 0; i < B; ++i) {
-      left = (rest[i] + west_weight[i] * left) * inverse[i];
-      e[i + row] = left;
-    }
+    solve_row(e + row, rest, west_weight, inverse, B);
   }
 }
 
