@@ -39,12 +39,21 @@ cap_hit_fraction, max_interpenetration) and whether it is converged in the issue
 (the cap hit on less than 1 % of the steps, no overlap above 1e-3 d); a run that is not is
 named on the terminal and counted in the JSON (unconverged_runs), and still fitted. The
 friction law and walls options do not apply to it.
+
+A series resumes where it stopped. Each run writes a checkpoint every --checkpoint-every
+time units (10) and records its command line in OUT/L_<L>/series_run.json. Started again
+with the same settings, the series takes a run whose summary.json is there as it is
+("reused"), continues an unfinished one from its last checkpoint to the same bits as a run
+straight through ("continued"), and starts afresh a run of other settings; --fresh starts
+every run afresh. A continued continuum run's `seconds` count since its restart, a
+discrete run's the whole run's. --no-plot leaves beverloo.png out (no matplotlib needed).
 """
 import argparse
 import concurrent.futures
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -67,6 +76,10 @@ def options():
     p.add_argument("--outlets", default=",".join(str(x) for x in STUDY_OUTLETS))
     p.add_argument("--silo", default="build/examples/silo")
     p.add_argument("--out", default="out/beverloo")
+    p.add_argument("--checkpoint-every", type=float, default=10.0,
+                   help="time units between a run's checkpoints (the series resumes from them)")
+    p.add_argument("--fresh", action="store_true", help="start every run afresh, whatever was there")
+    p.add_argument("--no-plot", action="store_true", help="no beverloo.png")
     a = p.parse_args()
     bad = None
     try:
@@ -75,6 +88,8 @@ def options():
         bad = "--outlets %s: must be widths in d separated by commas" % a.outlets
     if a.jobs < 1:
         bad = "--jobs %d: must be at least 1" % a.jobs
+    elif not 0 < a.checkpoint_every <= 10000:
+        bad = "--checkpoint-every %g: must be in (0, 10000]" % a.checkpoint_every
     elif (a.dt or a.cap) and not a.discrete:
         bad = "--dt and --cap are the discrete silo's (with --discrete)"
     elif a.mix not in ("arithmetic", "harmonic"):
@@ -103,10 +118,11 @@ def command(a, L):
             c += ["--dt", repr(a.dt)]
         if a.cap:
             c += ["--cap", str(a.cap)]
-        return c
-    return [a.silo, "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--mu-s", repr(a.mu_s), "--dmu",
-            repr(a.dmu), "--mix", a.mix, "--walls", a.walls, "--maxlevel", str(a.maxlevel), "--end-T0", "1",
-            "--fields", "", "--profiles", "10", "--quiet", "--out", run_dir(a, L)]
+    else:
+        c = [a.silo, "--W", repr(a.W), "--H", repr(a.H), "--L", repr(L), "--mu-s", repr(a.mu_s), "--dmu",
+             repr(a.dmu), "--mix", a.mix, "--walls", a.walls, "--maxlevel", str(a.maxlevel), "--end-T0", "1",
+             "--fields", "", "--profiles", "10", "--quiet", "--out", run_dir(a, L)]
+    return c + ["--checkpoint-every", repr(a.checkpoint_every)]
 
 
 def run_dir(a, L):
@@ -127,21 +143,50 @@ def check_all(a):
     subprocess.run(["rm", "-rf", os.path.join(a.out, ".check")])
 
 
+def read_json(path):
+    """The file's JSON, or None if it is missing or cut short (a run stopped while writing)."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
 def run_one(a, L):
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    r = subprocess.run(command(a, L), capture_output=True, text=True, env=env)
-    summary_path = os.path.join(run_dir(a, L), "summary.json")
-    if r.returncode != 0 or not os.path.exists(summary_path):
-        return {"L": L, "failed": True, "message": (r.stderr or r.stdout).strip()}
-    with open(summary_path) as f:
-        s = json.load(f)
+    """Runs, continues or reuses the run of outlet L (see the module's text)."""
+    c = command(a, L)
+    d = run_dir(a, L)
+    record_path = os.path.join(d, "series_run.json")
+    # the program by its name: the same settings from another checkout or build folder resume
+    record = {"program": os.path.basename(c[0]), "arguments": c[1:]}
+    summary_path = os.path.join(d, "summary.json")
+    checkpoint = os.path.join(d, "checkpoint.bin" if a.discrete else "checkpoint.h5")
+    resumed = None
+    if not a.fresh and read_json(record_path) == record:
+        if read_json(summary_path) is not None:
+            resumed = "reused"
+        elif os.path.exists(checkpoint):
+            resumed = "continued"
+            c += ["--restart", checkpoint]
+    else:
+        shutil.rmtree(d, ignore_errors=True)
+        os.makedirs(d)
+        with open(record_path, "w") as f:
+            json.dump(record, f, indent=2)
+    if resumed != "reused":
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        r = subprocess.run(c, capture_output=True, text=True, env=env)
+        if r.returncode != 0 or not os.path.exists(summary_path):
+            return {"L": L, "failed": True, "message": (r.stderr or r.stdout).strip()}
+    s = read_json(summary_path)
     q, q1, q2 = s["qbar"], s["qbar_first_half"], s["qbar_second_half"]
     clogged = bool(s.get("clogged", False))
     steady = (q is not None and q1 is not None and q2 is not None and not s["qbar_partial"]
               and not clogged and abs(q1 - q2) <= 0.10 * q)
     run = {"L": s.get("effective_L", L), "qbar": q, "qbar_first_half": q1, "qbar_second_half": q2,
            "steady": bool(steady), "evacuated_fraction": s["evacuated_fraction"], "T0": s["T0"],
-           "seconds": s["seconds"], "steps": s["steps"], "failed": False}
+           "seconds": s["seconds"], "steps": s["steps"], "failed": False, "resumed": resumed,
+           "dir": d}
     if a.discrete:
         run.update({"qbar_grain_area": s["qbar_grain_area"], "clogged": clogged,
                     "packing_fraction": s["packing_fraction"], "mean_sweeps": s["mean_sweeps"],
@@ -154,29 +199,42 @@ def run_one(a, L):
 
 
 def fit(Ls, Qs):
-    """C, k and their standard errors for Q = C (L - k)^1.5 (least squares on Q)."""
-    import numpy as np
-    L, Q = np.asarray(Ls, float), np.asarray(Qs, float)
+    """C, k and their standard errors for Q = C (L - k)^1.5 (least squares on Q). Two
+    parameters: the normal equations are 2 x 2, solved in closed form (no numpy needed)."""
+    n = len(Ls)
+
+    def solve2(J, r):  # least squares of the columns J = [(a_i, b_i)] on r: (J^T J)^-1 J^T r
+        saa = sum(x * x for x, _ in J)
+        sab = sum(x * y for x, y in J)
+        sbb = sum(y * y for _, y in J)
+        sar = sum(x * q for (x, _), q in zip(J, r))
+        sbr = sum(y * q for (_, y), q in zip(J, r))
+        det = saa * sbb - sab * sab
+        return (sbb * sar - sab * sbr) / det, (saa * sbr - sab * sar) / det, (saa, sab, sbb, det)
+
     # start: Q^(2/3) = C^(2/3) (L - k), a straight line
-    slope, intercept = np.polyfit(L, Q ** (2.0 / 3.0), 1)
+    slope, intercept, _ = solve2([(L, 1.0) for L in Ls], [Q ** (2.0 / 3.0) for Q in Qs])
     C, k = slope ** 1.5, -intercept / slope
+
+    def jacobian(C, k):
+        base = [max(L - k, 1e-12) for L in Ls]
+        return base, [(b ** 1.5, -1.5 * C * b ** 0.5) for b in base]
+
     for _ in range(100):
-        base = np.maximum(L - k, 1e-12)
-        model = C * base ** 1.5
-        J = np.column_stack([base ** 1.5, -1.5 * C * base ** 0.5])
-        step, *_ = np.linalg.lstsq(J, Q - model, rcond=None)
-        C, k = C + step[0], k + step[1]
-        if abs(step[0]) <= 1e-13 * abs(C) and abs(step[1]) <= 1e-13 * (1 + abs(k)):
+        base, J = jacobian(C, k)
+        dC, dk, _ = solve2(J, [Q - C * b ** 1.5 for Q, b in zip(Qs, base)])
+        C, k = C + dC, k + dk
+        if abs(dC) <= 1e-13 * abs(C) and abs(dk) <= 1e-13 * (1 + abs(k)):
             break
-    base = L - k
-    residual = Q - C * base ** 1.5
-    J = np.column_stack([base ** 1.5, -1.5 * C * base ** 0.5])
+    base, J = jacobian(C, k)
+    residual = [Q - C * b ** 1.5 for Q, b in zip(Qs, base)]
+    rr = sum(q * q for q in residual)
     errors = [None, None]
-    if len(L) > 2:
-        s2 = float(residual @ residual) / (len(L) - 2)
-        cov = s2 * np.linalg.inv(J.T @ J)
-        errors = [math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1])]
-    return float(C), float(k), errors[0], errors[1], float(np.sqrt(np.mean(residual ** 2)))
+    if n > 2:
+        s2 = rr / (n - 2)
+        saa, _, sbb, det = solve2(J, residual)[2]
+        errors = [math.sqrt(s2 * sbb / det), math.sqrt(s2 * saa / det)]  # the diagonal of s2 (J^T J)^-1
+    return float(C), float(k), errors[0], errors[1], math.sqrt(rr / n)
 
 
 def plot(a, runs, result):
@@ -228,11 +286,12 @@ def main():
         if r["failed"]:
             print("beverloo: L = %g failed: %s" % (r["L"], r["message"]), file=sys.stderr)
             return
-        print("beverloo: L = %6.3f  Qbar %8.3f (halves %.3f, %.3f)%s  evacuated %.3f  %.0f s"
+        print("beverloo: L = %6.3f  Qbar %8.3f (halves %.3f, %.3f)%s  evacuated %.3f  %.0f s%s"
               % (r["L"], r["qbar"] or float("nan"), r["qbar_first_half"] or float("nan"),
                  r["qbar_second_half"] or float("nan"),
                  "  CLOGGED" if r.get("clogged") else "" if r["steady"] else "  NOT STEADY",
-                 r["evacuated_fraction"] or float("nan"), r["seconds"]), flush=True)
+                 r["evacuated_fraction"] or float("nan"), r["seconds"],
+                 "  (%s from %s)" % (r["resumed"], r["dir"]) if r["resumed"] else ""), flush=True)
         if a.discrete and not r["converged"]:
             print("beverloo: L = %6.3f  NOT CONVERGED: cap hit on %.2f %% of the steps, largest overlap %.2e d "
                   "(asked: under 1 %%, at most 1e-3 d; raise --cap or lower --dt)"
@@ -266,12 +325,13 @@ def main():
                        "finest_cell": a.W / 2 ** a.maxlevel, "runs": runs})
     with open(os.path.join(a.out, "beverloo.json"), "w") as f:
         json.dump(result, f, indent=2)
-    plot(a, runs, result)
+    if not a.no_plot:
+        plot(a, runs, result)
     if result["C"] is not None:
-        print("beverloo: C = %.4f +- %s, k = %.3f +- %s over %d steady runs; %s/beverloo.json, beverloo.png"
+        print("beverloo: C = %.4f +- %s, k = %.3f +- %s over %d steady runs; %s/beverloo.json%s"
               % (result["C"], "%.4f" % result["C_error"] if result["C_error"] is not None else "?",
                  result["k"], "%.3f" % result["k_error"] if result["k_error"] is not None else "?",
-                 len(steady), a.out))
+                 len(steady), a.out, "" if a.no_plot else ", beverloo.png"))
     failed = any(r["failed"] for r in runs)
     if failed or len(steady) < 2:
         print("beverloo: %s" % ("a run failed" if failed else "fewer than two steady runs: no fit"),

@@ -87,6 +87,18 @@ add_test(NAME silo_discrete.restart
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/silo_discrete_restart
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/silo_discrete_restart.cmake)
 set_tests_properties(silo_discrete.restart PROPERTIES LABELS unit TIMEOUT 60)
+# the Beverloo series driver resumes a stopped series (scripts/beverloo.py; the standard
+# library only, without its plot); two runs at a time, one thread each
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME beverloo.resume
+    COMMAND ${CMAKE_COMMAND} -DPYTHON=${Python3_EXECUTABLE} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/beverloo.py
+            -DSILO=$<TARGET_FILE:silo> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/beverloo_resume
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/beverloo_resume.cmake)
+  set_tests_properties(beverloo.resume PROPERTIES LABELS unit TIMEOUT 120 PROCESSORS 2)
+else()
+  message(STATUS "no Python 3 interpreter: the test beverloo.resume is left out")
+endif()
 # The restart tests run the silo on 2 threads: they take both cores (PROCESSORS 2), so that
 # ctest starts nothing beside them. With two such tests side by side, 4 threads on 2 cores,
 # each barrier waited for a descheduled thread: in CI a 3-s test took 119 s and a 4.5-s one

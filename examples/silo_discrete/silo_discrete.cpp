@@ -311,7 +311,8 @@ int main(int argc, char** argv) {
   parameters.number("W", s.W, size);
   parameters.number("H", s.H, size);
   parameters.number("L", s.L, {0.0, 1000.0, true, false, "a number of grain diameters in (0, W)"});
-  parameters.number("end", s.end, time);
+  // 0 is the default's value (to 1.5 T0), so that a checkpoint's parameters read back
+  parameters.number("end", s.end, {0.0, 1e4, false, false, "a time in [0, 10000] sqrt(d/g) (0: to 1.5 T0)"});
   parameters.number("seed", seed, {0.0, 4e9, false, false, "a whole number in [0, 4e9]"});
   parameters.number("mu_c", s.mu, {0.0, 10.0, false, false, "a friction coefficient in [0, 10]"});
   parameters.number("e", s.e, {0.0, 1.0, false, false, "a restitution coefficient in [0, 1]"});

@@ -1,7 +1,7 @@
 # A discrete silo run interrupted and continued from its checkpoint gives the bytes of the
 # run straight through: the discharge series, the solver's figures per step, the free
 # surfaces, the grains at the end and the coarse-grained fields (one window averaged across
-# the checkpoint). Bad continuations are refused with exit 1 and nothing written: a file
+# the checkpoint), and a run to its default end from its last checkpoint. Bad continuations are refused with exit 1 and nothing written: a file
 # that is not a checkpoint, a truncated one, and one continued with another parameter.
 #   cmake -DPROGRAM=<build/examples/silo_discrete> -DWORK=<scratch dir> -P silo_discrete_restart.cmake
 include("${CMAKE_CURRENT_LIST_DIR}/check_continuation.cmake")
@@ -31,6 +31,11 @@ same_bytes("${WORK}/straight" "${WORK}/continued" discharge.csv perfs.tsv free_s
            fields_t1.csv fields_t4.csv pressure7_t4.csv profiles_t4.csv)
 # the continuation did run: the interrupted series is shorter
 longer_series("${WORK}/interrupted/perfs.tsv" "${WORK}/continued/perfs.tsv")
+# a run to its default end (1.5 T0, about t = 45 here) continued from its last checkpoint
+# (t = 40) without --end: the checkpoint's end, 0, reads back as the default
+run(--W 12 --H 12 --L 5 --checkpoint-every 10 --cache "${WORK}/piles" --out "${WORK}/whole")
+run(--restart "${WORK}/whole/checkpoint.bin" --out "${WORK}/tail")
+same_bytes("${WORK}/whole" "${WORK}/tail" discharge.csv perfs.tsv free_surfaces.csv grains_end.csv fields_t10.csv)
 
 function(refused pattern)
   execute_process(COMMAND "${PROGRAM}" ${ARGN} --out "${WORK}/bad" RESULT_VARIABLE rc ERROR_VARIABLE stderr)
