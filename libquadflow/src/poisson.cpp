@@ -21,8 +21,13 @@ constexpr Halo five_point{1, false};
 
 /// A row's sequential pass, left to right from the ghost west of it: e_i = (rest_i +
 /// west_weight_i e_(i-1)) inverse_i, the row's other terms gathered into rest beforehand.
+/// Here and in the block sweeps below, BT > 0 is the block side known at compile time (the
+/// default layout's 8, the loops unrolled), 0 the run
+/// time's B and P.
+template <int BT>
 inline void solve_row(double* e, const double* rest, const double* west_weight, const double* inverse,
-                      int B) {
+                      int B_rt) {
+  const int B = BT > 0 ? BT : B_rt;
   double left = e[-1];
   for (int i = 0; i < B; ++i) {
     left = (rest[i] + west_weight[i] * left) * inverse[i];
@@ -36,9 +41,12 @@ inline void solve_row(double* e, const double* rest, const double* west_weight, 
 /// first (no dependence from one cell to the next), and the sequential pass carries one
 /// multiply-add and a product per cell, where the whole stencil and a division stood on the
 /// chain from one cell to the next. The same sweep, in the same order.
+template <int BT>
 inline void relax_interior_block(double* e, const double* r, const double* ax, const double* ay,
-                                 const double* lam, int B, std::ptrdiff_t P, double h2) {
+                                 const double* lam, int B_rt, std::ptrdiff_t P_rt, double h2) {
   constexpr int most = 64; // Tree's largest block side
+  const int B = BT > 0 ? BT : B_rt;
+  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
   double rest[most], west_weight[most], inverse[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
@@ -50,7 +58,7 @@ inline void relax_interior_block(double* e, const double* r, const double* ax, c
       west_weight[i] = aw;
       inverse[i] = 1.0 / (aw + ae + as + an - (lam ? lam[c] * h2 : 0.0));
     }
-    solve_row(e + row, rest, west_weight, inverse, B);
+    solve_row<BT>(e + row, rest, west_weight, inverse, B);
   }
 }
 
@@ -94,10 +102,13 @@ private:
 /// puts the cell's share on the diagonal, the next cell's into the row's terms (or, at the
 /// east face, onto the west neighbour's weight: that cell is the one just updated), and the
 /// coarse value into the row's constant part.
+template <int BT>
 inline void relax_jump_block(double* e, const double* r, const double* ax, const double* ay,
-                             const double* lam, int B, std::ptrdiff_t P, double h2, bool jw, bool je, bool js,
-                             bool jn, const CoarseFaces& coarse) {
+                             const double* lam, int B_rt, std::ptrdiff_t P_rt, double h2, bool jw, bool je,
+                             bool js, bool jn, const CoarseFaces& coarse) {
   constexpr int most = 64; // Tree's largest block side
+  const int B = BT > 0 ? BT : B_rt;
+  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
   double rest[most], west_weight[most], inverse[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
@@ -139,7 +150,7 @@ inline void relax_jump_block(double* e, const double* r, const double* ax, const
       west_weight[i] = west_coupling;
       inverse[i] = 1.0 / diag;
     }
-    solve_row(e + row, rest, west_weight, inverse, B);
+    solve_row<BT>(e + row, rest, west_weight, inverse, B);
   }
 }
 
@@ -438,19 +449,27 @@ void Poisson::relax(int k, bool coarser, bool refined) {
     const std::int32_t* nb = t_.topology().neighbours(b);
     if (nb[west] != Tree::Topo::missing && nb[east] != Tree::Topo::missing &&
         nb[south] != Tree::Topo::missing && nb[north] != Tree::Topo::missing) {
-      relax_interior_block(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b),
-                           lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, t_.block_size(), t_.stride(),
-                           h2);
+      const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+      if (t_.block_size() == 8)
+        relax_interior_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, 8, t_.stride(), h2);
+      else
+        relax_interior_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, t_.block_size(),
+                                t_.stride(), h2);
       return;
     }
     const auto& key = t_.topology().key(b);
     const int B = t_.block_size();
     const CoarseFaces coarse{t_.cells(e_, t_.topology().parent(b)), B, (key.x[0] & 1) * B, (key.x[1] & 1) * B,
                              t_.stride()};
-    relax_jump_block(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b),
-                     lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr, B, t_.stride(), h2,
-                     nb[west] == Tree::Topo::missing, nb[east] == Tree::Topo::missing,
-                     nb[south] == Tree::Topo::missing, nb[north] == Tree::Topo::missing, coarse);
+    const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+    const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
+    const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
+    if (B == 8)
+      relax_jump_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, 8, t_.stride(), h2, jw, je,
+                          js, jn, coarse);
+    else
+      relax_jump_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, B, t_.stride(), h2, jw, je,
+                          js, jn, coarse);
   });
 }
 

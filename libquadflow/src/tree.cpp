@@ -17,6 +17,65 @@ constexpr std::int64_t ghost_serial_max = 64;
 
 constexpr int dir(int dx, int dy) { return Topology<2>::direction({dx, dy}); }
 const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0, 1);
+
+/// The ring of depth D of block b (a: its first cell; block n's first cell is a + (n - b) S)
+/// from the same-level neighbours nb: d rows (south, north) or d columns (west, east) from
+/// each side neighbour's edge, d x d corners from the diagonal ones. BT and D known at
+/// compile time (BT = 0, D = 0: the runtime B and d) let the default layout's copies be
+/// unrolled into straight moves: the ghost fills run before every relaxation, and these
+/// copies were two thirds of their work (docs/tree.md, "Speed").
+template <int BT, int D>
+void copy_same_level_rings(double* a, const std::int32_t* nb, std::int32_t b, std::ptrdiff_t S, int B_rt,
+                           std::ptrdiff_t P_rt, int d_rt, bool corners) {
+  const int B = BT > 0 ? BT : B_rt, d = D > 0 ? D : d_rt;
+  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const auto block = [&](std::int32_t n) { return a + (n - b) * S; };
+  if (nb[south] >= 0) {
+    const double* s = block(nb[south]) + B * P;
+    for (int j = -d; j < 0; ++j)
+      for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
+  }
+  if (nb[north] >= 0) {
+    const double* s = block(nb[north]) - B * P;
+    for (int j = B; j < B + d; ++j)
+      for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
+  }
+  if (nb[west] >= 0) {
+    const double* s = block(nb[west]) + B;
+    for (int j = 0; j < B; ++j)
+      for (int i = -d; i < 0; ++i) a[i + j * P] = s[i + j * P];
+  }
+  if (nb[east] >= 0) {
+    const double* s = block(nb[east]) - B;
+    for (int j = 0; j < B; ++j)
+      for (int i = B; i < B + d; ++i) a[i + j * P] = s[i + j * P];
+  }
+  if (corners)
+    for (int c : {0, 2, 6, 8}) {
+      if (nb[c] < 0) continue;
+      const int ox = c % 3 - 1, oy = c / 3 - 1;
+      const int i0 = ox < 0 ? -d : B, j0 = oy < 0 ? -d : B;
+      const double* s = block(nb[c]) - ox * B - oy * B * P;
+      for (int j = j0; j < j0 + d; ++j)
+        for (int i = i0; i < i0 + d; ++i) a[i + j * P] = s[i + j * P];
+    }
+}
+
+/// The default restriction of one child block into its quadrant of the parent, inlined:
+/// vertical pair sums first (unit stride, vectorised), then the horizontal pairs; the same
+/// additions as restrict_average, in the same order. BT as above.
+template <int BT>
+void restrict_average_quadrant(const double* child, double* dst, int B_rt, std::ptrdiff_t P_rt) {
+  const int B = BT > 0 ? BT : B_rt, half = B / 2;
+  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  double column[64];
+  for (int j = 0; j < half; ++j) {
+    const double* r0 = child + 2 * j * P;
+    const double* r1 = r0 + P;
+    for (int i = 0; i < B; ++i) column[i] = r0[i] + r1[i];
+    for (int i = 0; i < half; ++i) dst[i + j * P] = 0.25 * (column[2 * i] + column[2 * i + 1]);
+  }
+}
 } // namespace
 
 Tree::Tree(const Domain& domain, TreeOptions options) : domain_(domain), options_(options) {
@@ -222,15 +281,10 @@ void Tree::restrict_block(Scalar f, std::int32_t b) {
     const double* child = cells(f, first + c);
     double* dst = parent + (c & 1) * half + (c >> 1) * half * P_;
     if (ops.restriction == restrict_average) {
-      // the default, inlined: vertical pair sums first (unit stride, vectorised), then the
-      // horizontal pairs; the same additions as restrict_average, in the same order
-      double column[64];
-      for (int j = 0; j < half; ++j) {
-        const double* r0 = child + 2 * j * P_;
-        const double* r1 = r0 + P_;
-        for (int i = 0; i < B_; ++i) column[i] = r0[i] + r1[i];
-        for (int i = 0; i < half; ++i) dst[i + j * P_] = 0.25 * (column[2 * i] + column[2 * i + 1]);
-      }
+      if (B_ == 8)
+        restrict_average_quadrant<8>(child, dst, B_, P_);
+      else
+        restrict_average_quadrant<0>(child, dst, B_, P_);
     } else {
       for (int j = 0; j < half; ++j)
         for (int i = 0; i < half; ++i) dst[i + j * P_] = ops.restriction(child + 2 * i + 2 * j * P_, P_);
@@ -326,37 +380,13 @@ void Tree::fill_block_ghosts(Scalar f, std::int32_t b, Halo halo) {
   const int B = B_, d = halo.depth;
   const auto P = P_;
   const std::int32_t* nb = topo_.neighbours(b);
-  // faces: d rows (south, north) or d columns (west, east) from the neighbour's edge
-  if (nb[south] >= 0) {
-    const double* s = cells(f, nb[south]) + B * P;
-    for (int j = -d; j < 0; ++j)
-      for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
-  }
-  if (nb[north] >= 0) {
-    const double* s = cells(f, nb[north]) - B * P;
-    for (int j = B; j < B + d; ++j)
-      for (int i = 0; i < B; ++i) a[i + j * P] = s[i + j * P];
-  }
-  if (nb[west] >= 0) {
-    const double* s = cells(f, nb[west]) + B;
-    for (int j = 0; j < B; ++j)
-      for (int i = -d; i < 0; ++i) a[i + j * P] = s[i + j * P];
-  }
-  if (nb[east] >= 0) {
-    const double* s = cells(f, nb[east]) - B;
-    for (int j = 0; j < B; ++j)
-      for (int i = B; i < B + d; ++i) a[i + j * P] = s[i + j * P];
-  }
-  // corners: d x d cells from the diagonal neighbour
-  if (halo.corners)
-    for (int c : {0, 2, 6, 8}) {
-      if (nb[c] < 0) continue;
-      const int ox = c % 3 - 1, oy = c / 3 - 1;
-      const int i0 = ox < 0 ? -d : B, j0 = oy < 0 ? -d : B;
-      const double* s = cells(f, nb[c]) - ox * B - oy * B * P;
-      for (int j = j0; j < j0 + d; ++j)
-        for (int i = i0; i < i0 + d; ++i) a[i + j * P] = s[i + j * P];
-    }
+  const auto S = static_cast<std::ptrdiff_t>(S_);
+  if (B == 8 && d == 1)
+    copy_same_level_rings<8, 1>(a, nb, b, S, B, P, d, halo.corners);
+  else if (B == 8 && d == 2)
+    copy_same_level_rings<8, 2>(a, nb, b, S, B, P, d, halo.corners);
+  else
+    copy_same_level_rings<0, 0>(a, nb, b, S, B, P, d, halo.corners);
   // regions whose neighbour is coarser: prolonged from the parent's ring
   const int lo[3] = {-d, 0, B}, hi[3] = {0, B, B + d};
   for (int c = 0; c < Topo::neighbourhood; ++c) {

@@ -132,10 +132,14 @@ inline void y_equation(const double* u, const double* v, const Coefficients& k, 
 /// on the chain from one cell to the next (1.75 times slower, measured in the silo). The same
 /// sweep, in the same order: the weights are those of x_equation and y_equation (the terms
 /// in u_c of the x-equation and v_c of the y-equation cancel, and are left out).
+// BT > 0: the block side known at compile time (the default layout's 8, its loops unrolled);
+// 0: k.B and P at run time.
+template <int BT>
 inline void relax_row(double* u, double* v, const double* ru, const double* rv, const double* inv_dx,
-                      const double* inv_dy, const Coefficients& k, int j, std::ptrdiff_t P, double h2) {
+                      const double* inv_dy, const Coefficients& k, int j, std::ptrdiff_t P_rt, double h2) {
   constexpr int most = 64; // Tree's largest block side
-  const int B = k.B;
+  const int B = BT > 0 ? BT : k.B;
+  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
   double Kx[most], ax_u[most], ax_v[most], Ky[most], ay_c[most], ay_u[most], ay_v[most];
   const int row = j * static_cast<int>(P);
   const double* ix = inv_dx + row;
@@ -394,7 +398,10 @@ void Viscosity::relax(int k, bool coarser, bool refined) {
     const double* inv_dy = t_.cells(inverse_diagonal_.y, b);
     const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    for (int j = 0; j < B; ++j) relax_row(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
+    if (B == 8)
+      for (int j = 0; j < 8; ++j) relax_row<8>(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
+    else
+      for (int j = 0; j < B; ++j) relax_row<0>(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
   });
 }
 
