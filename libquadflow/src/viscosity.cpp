@@ -345,18 +345,27 @@ double Viscosity::residual_of(Vector vel, Vector rhs_field, Vector out) {
     double* fvx = t_.face_x(flux_v_, b);
     double* fvy = t_.face_y(flux_v_, b);
     const double inv_h = 1.0 / t_.h(b);
+    // eta_v S at the block's (B + 1)^2 vertices once (vertex c: the lower-left one of cell
+    // c), where each face formed its two ends' own and a vertex was formed four times
+    constexpr int most = (64 + 1) * (64 + 2 * Tree::G); // Tree's largest block, rows of P
+    double shear[most];
+    for (int j = 0; j <= B; ++j)
+      for (int i = 0; i <= B; ++i) {
+        const int c = i + j * P;
+        shear[c] = V[c] * strain(u, v, c, P);
+      }
     // x-face i of row j lies between cells c - 1 and c, its ends at the vertices of c and
     // c + P; y-face j of column i between c - P and c, its ends at the vertices of c and c + 1
     for (int j = 0; j < B; ++j)
       for (int i = o.xbegin; i < o.xend; ++i) {
         const int c = i + j * P, f = i + j * (B + 1);
         fux[f] = ex[f] * (u[c] - u[c - 1]) * inv_h;
-        fvx[f] = 0.25 * (V[c] * strain(u, v, c, P) + V[c + P] * strain(u, v, c + P, P)) * inv_h;
+        fvx[f] = 0.25 * (shear[c] + shear[c + P]) * inv_h;
       }
     for (int j = o.ybegin; j < o.yend; ++j)
       for (int i = 0; i < B; ++i) {
         const int c = i + j * P, f = i + j * B;
-        fuy[f] = 0.25 * (V[c] * strain(u, v, c, P) + V[c + 1] * strain(u, v, c + 1, P)) * inv_h;
+        fuy[f] = 0.25 * (shear[c] + shear[c + 1]) * inv_h;
         fvy[f] = ey[f] * (v[c] - v[c - P]) * inv_h;
       }
   });

@@ -16,6 +16,29 @@
 
 namespace qf {
 
+namespace detail {
+/// The residual's loop over one block; BT > 0 the block side known at compile time (the
+/// default layout's 8, the loop unrolled), 0 at run time.
+template <int BT>
+inline double divergence_residual_block(const double* u, const double* f, const double* lam, const double* fx,
+                                        const double* fy, double* r, double inv_h, int B_rt,
+                                        std::ptrdiff_t P_rt) {
+  const int B = BT > 0 ? BT : B_rt;
+  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  double worst = 0.0;
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      const auto c = i + j * P;
+      const double div =
+          (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
+      r[c] = (f ? f[c] : 0.0) - div - (lam ? lam[c] * u[c] : 0.0);
+      const double m = std::abs(r[c]);
+      worst = (m > worst || std::isnan(m)) ? m : worst;
+    }
+  return worst;
+}
+} // namespace detail
+
 /// Writes the residual of block b into `out`; returns its max norm over the block (NaN
 /// propagates).
 inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scalar a, Scalar rhs,
@@ -29,17 +52,8 @@ inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scal
   const double* fy = t.face_y(flux, b);
   double* r = t.cells(out, b);
   const double inv_h = 1.0 / t.h(b);
-  double worst = 0.0;
-  for (int j = 0; j < B; ++j)
-    for (int i = 0; i < B; ++i) {
-      const int c = i + j * P;
-      const double div =
-          (fx[i + 1 + j * (B + 1)] - fx[i + j * (B + 1)] + fy[i + (j + 1) * B] - fy[i + j * B]) * inv_h;
-      r[c] = (f ? f[c] : 0.0) - div - (lam ? lam[c] * u[c] : 0.0);
-      const double m = std::abs(r[c]);
-      worst = (m > worst || std::isnan(m)) ? m : worst;
-    }
-  return worst;
+  return B == 8 ? detail::divergence_residual_block<8>(u, f, lam, fx, fy, r, inv_h, B, P)
+                : detail::divergence_residual_block<0>(u, f, lam, fx, fy, r, inv_h, B, P);
 }
 
 /// courant / max over the leaves' faces of |u_n| / h: the step at that Courant number
