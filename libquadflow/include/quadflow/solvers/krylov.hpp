@@ -89,13 +89,14 @@ inline double max_norm(const Tree& t, const Fields& x, std::vector<double>& scra
   return worst;
 }
 
-/// out = one multigrid cycle on the residual `in`, from a zero correction
+/// out = one multigrid cycle on the residual `in`. The sawtooth needs no zeroed correction:
+/// level 0 is solved outright and every finer level's correction starts as the prolongation
+/// of the coarser one, each ghost filled before it is read.
 template <class Problem>
 void precondition(Problem& pb, const Fields& in, const Fields& out, const MGParams& params, MGStats& st) {
   Tree& t = pb.tree();
   const Fields r = pb.residual_fields(), e = pb.correction_fields();
   combine<1>(t, r, {1.0}, {&in});
-  for (const auto f : e) std::fill(t.data(f).begin(), t.data(f).end(), 0.0);
   mg_cycle(pb, params, st);
   combine<1>(t, out, {1.0}, {&e});
 }
