@@ -54,13 +54,14 @@ install: build
 	@cmake --install $(BUILD) --prefix $(PREFIX)
 
 # the default continuum silo (W = H = 90 d, L = 14.06 d) at maxlevel 7 (cells of 0.70 d at
-# the outlet and the surface), to 1.5 T0, outputs and plots in out/silo/; on every core
-# unless OMP_NUM_THREADS says otherwise (on this 2-core machine 54.3 s against 65.7 s on
-# one thread, the same bits: docs/silo.md)
+# the outlet and the surface), to 1.5 T0, outputs and plots in out/silo/; on SILO_THREADS
+# threads, 1 unless given: this tree's loops are too small to share (on this 2-core machine
+# 30.3 s on one thread against 35.0 s on two, the same bits: docs/silo.md, "Two threads")
+SILO_THREADS ?= 1
 silo: build
 	@scripts/install-deps.sh plots
 	@mkdir -p out/silo
-	@$(BUILD)/examples/silo --maxlevel 7 --out out/silo
+	@OMP_NUM_THREADS=$(SILO_THREADS) $(BUILD)/examples/silo --maxlevel 7 --out out/silo
 	@/usr/bin/python3 examples/silo/plot_silo.py out/silo
 	@echo "make silo: outputs and plots (discharge.png, free_surfaces.png, profiles_t10.png, fields_t*.png) in out/silo/"
 

@@ -12,8 +12,10 @@ namespace qf {
 
 namespace {
 /// The ghost fills and restrictions of at most this many blocks run on the calling thread:
-/// a block of them is too little work to share (docs/silo.md, "Two threads").
-constexpr std::int64_t ghost_serial_max = 64;
+/// a block's fill is a few hundred nanoseconds of copies, too little to share, and on two
+/// threads the silo ran 10 % faster with every fill of its trees (up to 400 blocks) on the
+/// calling thread than with those above 64 blocks split (docs/silo.md, "Two threads").
+constexpr std::int64_t ghost_serial_max = 1024;
 
 constexpr int dir(int dx, int dy) { return Topology<2>::direction({dx, dy}); }
 const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0, 1);
