@@ -13,7 +13,7 @@ namespace qf {
 namespace {
 /// The ghost fills and restrictions of at most this many blocks run on the calling thread:
 /// a block's fill is a few hundred nanoseconds of copies, too little to share, and on two
-/// threads the silo ran 10 % faster with every fill of its trees (up to 400 blocks) on the
+/// threads the silo ran 10 % faster with every fill of its trees (a few hundred blocks) on the
 /// calling thread than with those above 64 blocks split (docs/silo.md, "Two threads").
 constexpr std::int64_t ghost_serial_max = 1024;
 
@@ -25,7 +25,7 @@ const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0
 /// each side neighbour's edge, d x d corners from the diagonal ones. BT and D known at
 /// compile time (BT = 0, D = 0: the runtime B and d) let the default layout's copies be
 /// unrolled into straight moves: the ghost fills run before every relaxation, and these
-/// copies were two thirds of their work (docs/tree.md, "Speed").
+/// copies were two thirds of their work (docs/tree.md, "What it costs").
 template <int BT, int D>
 void copy_same_level_rings(double* a, const std::int32_t* nb, std::int32_t b, std::ptrdiff_t S, int B_rt,
                            std::ptrdiff_t P_rt, int d_rt, bool corners) {
