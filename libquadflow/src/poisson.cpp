@@ -40,14 +40,15 @@ inline void solve_row(double* e, const double* rest, const double* west_weight, 
 /// the west neighbour changes under an update, so the rest is gathered over the whole row
 /// first (no dependence from one cell to the next), and the sequential pass carries one
 /// multiply-add and a product per cell, where the whole stencil and a division stood on the
-/// chain from one cell to the next. The same sweep, in the same order.
+/// chain from one cell to the next. The same sweep, in the same order. inverse: the cells'
+/// 1 / diag (interior_inverse_diagonal).
 template <int BT>
 inline void relax_interior_block(double* e, const double* r, const double* ax, const double* ay,
-                                 const double* lam, int B_rt, std::ptrdiff_t P_rt, double h2) {
+                                 const double* inverse, int B_rt, std::ptrdiff_t P_rt, double h2) {
   constexpr int most = 64; // Tree's largest block side
   const int B = BT > 0 ? BT : B_rt;
   const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
-  double rest[most], west_weight[most], inverse[most];
+  double rest[most], west_weight[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
     for (int i = 0; i < B; ++i) {
@@ -56,10 +57,21 @@ inline void relax_interior_block(double* e, const double* r, const double* ax, c
       const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
       rest[i] = ae * e[c + 1] + as * e[c - P] + an * e[c + P] - h2 * r[c];
       west_weight[i] = aw;
-      inverse[i] = 1.0 / (aw + ae + as + an - (lam ? lam[c] * h2 : 0.0));
     }
-    solve_row<BT>(e + row, rest, west_weight, inverse, B);
+    solve_row<BT>(e + row, rest, west_weight, inverse + row, B);
   }
+}
+
+/// 1 / diag of the interior sweep's equations, as it formed them
+inline void interior_inverse_diagonal(double* inverse, const double* ax, const double* ay, const double* lam,
+                                      int B, std::ptrdiff_t P, double h2) {
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      const auto c = i + j * P;
+      const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+      const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+      inverse[c] = 1.0 / (aw + ae + as + an - (lam ? lam[c] * h2 : 0.0));
+    }
 }
 
 /// The coarse value at a fine cell's position along a coarse face, quadratic through the
@@ -104,54 +116,59 @@ private:
 /// coarse value into the row's constant part.
 template <int BT>
 inline void relax_jump_block(double* e, const double* r, const double* ax, const double* ay,
-                             const double* lam, int B_rt, std::ptrdiff_t P_rt, double h2, bool jw, bool je,
-                             bool js, bool jn, const CoarseFaces& coarse) {
+                             const double* inverse, int B_rt, std::ptrdiff_t P_rt, double h2, bool jw,
+                             bool je, bool js, bool jn, const CoarseFaces& coarse) {
   constexpr int most = 64; // Tree's largest block side
   const int B = BT > 0 ? BT : B_rt;
   const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
-  double rest[most], west_weight[most], inverse[most];
+  double rest[most], west_weight[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
     for (int i = 0; i < B; ++i) {
       const int c = i + row;
       const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
       const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
-      double sum = -h2 * r[c], west_coupling = 0.0, diag = -(lam ? lam[c] * h2 : 0.0);
-      if (jw && i == 0) {
+      double sum = -h2 * r[c], west_coupling = 0.0;
+      if (jw && i == 0)
         sum += aw * (jump_next * e[c + 1] + jump_coarse * coarse.west(j));
-        diag += aw / 3.0;
-      } else {
+      else
         west_coupling += aw;
-        diag += aw;
-      }
       if (je && i == B - 1) {
         west_coupling += jump_next * ae;
         sum += ae * jump_coarse * coarse.east(j);
-        diag += ae / 3.0;
-      } else {
+      } else
         sum += ae * e[c + 1];
-        diag += ae;
-      }
-      if (js && j == 0) {
+      if (js && j == 0)
         sum += as * (jump_next * e[c + P] + jump_coarse * coarse.south(i));
-        diag += as / 3.0;
-      } else {
+      else
         sum += as * e[c - P];
-        diag += as;
-      }
-      if (jn && j == B - 1) {
+      if (jn && j == B - 1)
         sum += an * (jump_next * e[c - P] + jump_coarse * coarse.north(i));
-        diag += an / 3.0;
-      } else {
+      else
         sum += an * e[c + P];
-        diag += an;
-      }
       rest[i] = sum;
       west_weight[i] = west_coupling;
-      inverse[i] = 1.0 / diag;
     }
-    solve_row<BT>(e + row, rest, west_weight, inverse, B);
+    solve_row<BT>(e + row, rest, west_weight, inverse + row, B);
   }
+}
+
+/// 1 / diag of the jump sweep's equations, as it formed them: a jump face's coupling puts a
+/// third of its alpha on the diagonal (jump_ghost)
+inline void jump_inverse_diagonal(double* inverse, const double* ax, const double* ay, const double* lam,
+                                  int B, std::ptrdiff_t P, double h2, bool jw, bool je, bool js, bool jn) {
+  for (int j = 0; j < B; ++j)
+    for (int i = 0; i < B; ++i) {
+      const auto c = i + j * P;
+      const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
+      const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
+      double diag = -(lam ? lam[c] * h2 : 0.0);
+      diag += jw && i == 0 ? aw / 3.0 : aw;
+      diag += je && i == B - 1 ? ae / 3.0 : ae;
+      diag += js && j == 0 ? as / 3.0 : as;
+      diag += jn && j == B - 1 ? an / 3.0 : an;
+      inverse[c] = 1.0 / diag;
+    }
 }
 
 } // namespace
@@ -166,9 +183,11 @@ Poisson::Poisson(Tree& tree, Scalar a, Scalar b, FaceVector alpha, Scalar lambda
   probe_ = t_.add_scalar(t_.unused_name(base + ".probe"));
   image_ = t_.add_scalar(t_.unused_name(base + ".image"));
   flux_ = t_.add_face_vector(t_.unused_name(base + ".flux"));
+  inverse_diagonal_ = t_.add_scalar(t_.unused_name(base + ".inverse_diagonal"));
   t_.copy_bc(e_, a_, true);
   t_.copy_bc(probe_, a_, true);
-  for (const auto f : {r_, e_, probe_, image_}) t_.set_transient(f); // set before each use
+  // set before each use (the inverse diagonal by refresh, after every adaptation)
+  for (const auto f : {r_, e_, probe_, image_, inverse_diagonal_}) t_.set_transient(f);
   t_.set_transient(flux_);
   if (alpha_.id < 0) {
     alpha_ = t_.add_face_vector(t_.unused_name(base + ".alpha"));
@@ -182,6 +201,7 @@ void Poisson::refresh() {
   if (own_alpha_) std::fill(t_.data(alpha_).begin(), t_.data(alpha_).end(), 1.0);
   t_.sync_faces(alpha_);
   if (lambda_.id >= 0) t_.restrict_all(lambda_);
+  set_inverse_diagonal();
 
   // singular: no Dirichlet piece on any side that takes conditions, and no lambda
   singular_ = true;
@@ -204,6 +224,29 @@ void Poisson::refresh() {
   setup_coarse();
   galerkin_built_ = false;
   galerkin_mode_ = false;
+}
+
+// Every block's 1 / diag, as relax's sweeps form it (the interior's or the jump's
+// equations, by the block's neighbours): once per change of alpha, lambda or the tree's
+// shape, where each sweep divided anew.
+void Poisson::set_inverse_diagonal() {
+  const int B = t_.block_size();
+  const auto P = t_.stride();
+  const auto& topo = t_.topology();
+  for_each_owned_range(topo, 0, t_.blocks(), [&](std::int32_t b) {
+    double* inverse = t_.cells(inverse_diagonal_, b);
+    const double* ax = t_.face_x(alpha_, b);
+    const double* ay = t_.face_y(alpha_, b);
+    const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+    const double h2 = t_.h(b) * t_.h(b);
+    const std::int32_t* nb = topo.neighbours(b);
+    const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
+    const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
+    if (jw || je || js || jn)
+      jump_inverse_diagonal(inverse, ax, ay, lam, B, P, h2, jw, je, js, jn);
+    else
+      interior_inverse_diagonal(inverse, ax, ay, lam, B, P, h2);
+  });
 }
 
 Poisson::~Poisson() = default;
@@ -449,11 +492,12 @@ void Poisson::relax(int k, bool coarser, bool refined) {
     const std::int32_t* nb = t_.topology().neighbours(b);
     if (nb[west] != Tree::Topo::missing && nb[east] != Tree::Topo::missing &&
         nb[south] != Tree::Topo::missing && nb[north] != Tree::Topo::missing) {
-      const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+      const double* inverse = t_.cells(inverse_diagonal_, b);
       if (t_.block_size() == 8)
-        relax_interior_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, 8, t_.stride(), h2);
+        relax_interior_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, 8, t_.stride(),
+                                h2);
       else
-        relax_interior_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, t_.block_size(),
+        relax_interior_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, t_.block_size(),
                                 t_.stride(), h2);
       return;
     }
@@ -461,15 +505,15 @@ void Poisson::relax(int k, bool coarser, bool refined) {
     const int B = t_.block_size();
     const CoarseFaces coarse{t_.cells(e_, t_.topology().parent(b)), B, (key.x[0] & 1) * B, (key.x[1] & 1) * B,
                              t_.stride()};
-    const double* lam = lambda_.id >= 0 ? t_.cells(lambda_, b) : nullptr;
+    const double* inverse = t_.cells(inverse_diagonal_, b);
     const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
     const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
     if (B == 8)
-      relax_jump_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, 8, t_.stride(), h2, jw, je,
-                          js, jn, coarse);
+      relax_jump_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, 8, t_.stride(), h2, jw,
+                          je, js, jn, coarse);
     else
-      relax_jump_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), lam, B, t_.stride(), h2, jw, je,
-                          js, jn, coarse);
+      relax_jump_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, B, t_.stride(), h2, jw,
+                          je, js, jn, coarse);
   });
 }
 

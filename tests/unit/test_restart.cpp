@@ -26,6 +26,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 namespace {
@@ -104,8 +105,11 @@ TEST_P(RestartBitwise, ACheckpointContinuesBitwise) {
   start(*straight_tree, straight);
   for (int n = 0; n < 20; ++n) straight.step();
 
-  // the run interrupted after 10 steps
-  const std::string path = (std::filesystem::temp_directory_path() / "quadflow_test_restart.h5").string();
+  // the run interrupted after 10 steps; a file per case, as ctest runs the two side by side
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("quadflow_test_restart_" + std::string(guess ? "guess" : "plain") + "_" +
+                             std::to_string(::getpid()) + ".h5"))
+                               .string();
   {
     auto tree = box();
     qf::NavierStokes ns(*tree, params(guess));

@@ -98,9 +98,11 @@ private:
   void apply_level(int k, Scalar in, Scalar out);
   template <class Op> void for_each_equation(std::int32_t b, Scalar f, Op&& op) const;
   double residual_of(Scalar a, Scalar b, Scalar r);
+  void set_inverse_diagonal();
 
   Tree& t_;
   Scalar a_, b_, lambda_, r_, e_, probe_, image_; // probe, image: the coarse setup's work
+  Scalar inverse_diagonal_;                       // 1 / diag of relax's equations (refresh)
   FaceVector alpha_, flux_;
   std::unique_ptr<CoarseSolver> coarse_;
   std::unique_ptr<GalerkinMG> galerkin_;
