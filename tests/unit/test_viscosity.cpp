@@ -56,9 +56,9 @@ struct Solved {
 /// `at_points` the solver is given eta itself at every face and vertex of the leaves
 /// (StressPoints) and the cell eta is set to 1, wrong everywhere: only the given values can
 /// make the solution second order.
-Solved solve(int level, int inner, bool at_points = false, bool galerkin = false) {
+Solved solve(int level, int inner, bool at_points = false, bool galerkin = false, int block_size = 8) {
   auto owned = std::make_unique<qf::Tree>(qf::Domain{-0.5, -0.5, 1.0, 1, 1},
-                                          qf::TreeOptions{8, std::max(level, inner)});
+                                          qf::TreeOptions{block_size, std::max(level, inner)});
   qf::Tree& t = *owned;
   for (;;) {
     const auto st = t.adapt_cells([&](std::int32_t b, int i, int j) {
@@ -72,8 +72,8 @@ Solved solve(int level, int inner, bool at_points = false, bool galerkin = false
   auto lam = t.add_scalar("lambda");
   auto e = t.add_scalar("eta");
   for (const auto blk : t.leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) {
+    for (int j = 0; j < block_size; ++j)
+      for (int i = 0; i < block_size; ++i) {
         const double x = t.x(blk, i), y = t.y(blk, j);
         t.at(b.x, blk, i, j) = rhs_u(x, y);
         t.at(b.y, blk, i, j) = rhs_v(x, y);
@@ -111,8 +111,8 @@ Solved solve(int level, int inner, bool at_points = false, bool galerkin = false
   s.stats = viscosity.solve(params);
   s.error = 0.0;
   for (const auto blk : t.leaves())
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) {
+    for (int j = 0; j < block_size; ++j)
+      for (int i = 0; i < block_size; ++i) {
         const double x = t.x(blk, i), y = t.y(blk, j);
         s.error = std::max(
             {s.error, std::abs(t.at(u.x, blk, i, j) - U(x, y)), std::abs(t.at(u.y, blk, i, j) - V(x, y))});
@@ -136,6 +136,27 @@ TEST(Viscosity, UniformIsSecondOrderWithGridIndependentCycles) {
       EXPECT_NEAR(std::log2(previous / s.error), 2.0, 0.1) << "level " << level;
     }
     previous = s.error;
+  }
+}
+
+// The default block side (8) is swept by loops compiled for it, any other by the same code
+// with its sizes at run time: on a uniform tree the cells and the discrete operator are the
+// same whatever the side, so the solutions agree to the solver's tolerance; on the adaptive
+// band (refined block by block, so its extent follows the side) each is as accurate.
+TEST(Viscosity, TheBlockSideChangesNeitherTheOperatorNorTheOrder) {
+  const auto reference = solve(6, 0);
+  const auto band_reference = solve(5, 7);
+  for (const int B : {4, 16}) {
+    const auto s = solve(6, 0, false, false, B);
+    std::printf("uniform 6, B = %d: error %.6e (B = 8: %.6e), %d cycles\n", B, s.error, reference.error,
+                s.stats.cycles);
+    EXPECT_TRUE(s.stats.converged);
+    EXPECT_NEAR(s.error, reference.error, 1e-4 * reference.error) << "B = " << B;
+    const auto band = solve(5, 7, false, false, B);
+    std::printf("adaptive 5/7, B = %d: error %.4e (B = 8: %.4e), %d cycles\n", B, band.error,
+                band_reference.error, band.stats.cycles);
+    EXPECT_TRUE(band.stats.converged);
+    EXPECT_LE(band.error, 1.5 * band_reference.error) << "B = " << B;
   }
 }
 
