@@ -73,13 +73,15 @@ silo: build
 #                                         DT=0.002 CAP=20000 for its time step and sweeps cap)
 # A series stopped halfway resumes when run again with the same settings: finished runs are
 # reused, unfinished ones continued from their last checkpoint; FRESH=1 starts all afresh.
+# THREADS=N runs each on N threads (1; the discrete series' first run, alone, on JOBS x N).
 BEVERLOO_JOBS = $(if $(filter command line environment,$(origin JOBS)),$(JOBS),2)
 beverloo: build
 	@scripts/install-deps.sh plots
 	@/usr/bin/python3 scripts/beverloo.py --jobs $(BEVERLOO_JOBS) --silo $(BUILD)/examples/silo --out out/beverloo$(if $(DISCRETE),_discrete) \
 	  $(if $(W),--W $(W)) $(if $(MU_S),--mu-s $(MU_S)) $(if $(DMU),--dmu $(DMU)) $(if $(MIX),--mix $(MIX)) \
 	  $(if $(WALLS),--walls $(WALLS)) $(if $(MAXLEVEL),--maxlevel $(MAXLEVEL)) $(if $(H),--H $(H)) \
-	  $(if $(DISCRETE),--discrete) $(if $(DT),--dt $(DT)) $(if $(CAP),--cap $(CAP)) $(if $(FRESH),--fresh)
+	  $(if $(DISCRETE),--discrete) $(if $(DT),--dt $(DT)) $(if $(CAP),--cap $(CAP)) $(if $(FRESH),--fresh) \
+	  $(if $(THREADS),--threads $(THREADS))
 
 # the resolution study (scripts/resolution.py): the default silo to T0 at maxlevel 6 to 9
 # (finest cells of 1.41 to 0.18 d), one after the other on one thread (about 1.5 hours,

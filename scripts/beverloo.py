@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """The Beverloo series of the continuum silo: the study's outlets, run in parallel, fitted.
 
-    python3 scripts/beverloo.py [--jobs 2] [--W 90] [--mu-s 0.32] [--dmu 0.28]
+    python3 scripts/beverloo.py [--jobs 2] [--threads 1] [--W 90] [--mu-s 0.32] [--dmu 0.28]
         [--mix arithmetic|harmonic] [--walls no-slip|free-slip|free-slip-sides]
         [--maxlevel N] [--outlets 5.625,8.4375,...] [--silo build/examples/silo]
         [--out out/beverloo]
 
 Runs `silo` once per outlet width L (the study's L/d = 5.625, 8.4375, 11.25, 14.0625,
-16.875, 19.6875, 22.5 by default), each on one thread, --jobs of them at a time, each to T0
-(end_T0 = 1: the discharge, not the creep after it), into OUT/L_<L>/. The finest cell is
+16.875, 19.6875, 22.5 by default), each on --threads threads (1), --jobs of them at a time,
+each to T0 (end_T0 = 1: the discharge, not the creep after it), into OUT/L_<L>/. The finest cell is
 W / 2^maxlevel (default 6 for W = 90 d, 7 for W = 180 d: cells of 1.41 d either way).
 
 A run whose rate is not steady is marked and left out of the fit: the slopes of the two
@@ -29,7 +29,8 @@ and OUT/beverloo.png: Qbar against L/d with the fit. Exit 1 on bad options (one 
 
 --discrete runs the same series with the Contact Dynamics silo (silo_discrete, beside
 --silo; --H sets the fill height of both), each run to its own end (1.5 T0, or clogged),
-the first alone so that the settled pile it deposits is cached (OUT/cache) for the others.
+the first alone, on jobs x threads threads, so that the settled pile it deposits is cached
+(OUT/cache) for the others.
 A clogged run is marked and left out. Qbar is fitted twice: counted in bulk area (grain
 area over the packing fraction, the continuum's measure: C, k) and in grain area
 (C_grain_area, k_grain_area). --dt and --cap set its time step and sweeps per step (the
@@ -63,6 +64,8 @@ STUDY_OUTLETS = [5.625, 8.4375, 11.25, 14.0625, 16.875, 19.6875, 22.5]
 def options():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--jobs", type=int, default=int(os.environ.get("JOBS", "2")))
+    p.add_argument("--threads", type=int, default=1,
+                   help="threads per run (the first discrete run, alone: jobs x threads)")
     p.add_argument("--W", type=float, default=90.0)
     p.add_argument("--H", type=float, default=90.0)
     p.add_argument("--discrete", action="store_true")
@@ -88,6 +91,8 @@ def options():
         bad = "--outlets %s: must be widths in d separated by commas" % a.outlets
     if a.jobs < 1:
         bad = "--jobs %d: must be at least 1" % a.jobs
+    elif a.threads < 1:
+        bad = "--threads %d: must be at least 1" % a.threads
     elif not 0 < a.checkpoint_every <= 10000:
         bad = "--checkpoint-every %g: must be in (0, 10000]" % a.checkpoint_every
     elif (a.dt or a.cap) and not a.discrete:
@@ -152,8 +157,9 @@ def read_json(path):
         return None
 
 
-def run_one(a, L):
-    """Runs, continues or reuses the run of outlet L (see the module's text)."""
+def run_one(a, L, threads):
+    """Runs, continues or reuses the run of outlet L on `threads` threads (see the module's
+    text). The thread count is not part of the run's record: it does not change the bits."""
     c = command(a, L)
     d = run_dir(a, L)
     record_path = os.path.join(d, "series_run.json")
@@ -174,7 +180,9 @@ def run_one(a, L):
         with open(record_path, "w") as f:
             json.dump(record, f, indent=2)
     if resumed != "reused":
-        env = dict(os.environ, OMP_NUM_THREADS="1")
+        env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+        if a.discrete:
+            c += ["--threads", str(threads)]
         r = subprocess.run(c, capture_output=True, text=True, env=env)
         if r.returncode != 0 or not os.path.exists(summary_path):
             return {"L": L, "failed": True, "message": (r.stderr or r.stdout).strip()}
@@ -298,11 +306,11 @@ def main():
                   % (r["L"], 100 * r["cap_hit_fraction"], r["max_interpenetration"]), flush=True)
 
     if a.discrete:  # the first run alone: it deposits the pile the others start from
-        report(run_one(a, outlets.pop(0)))
+        report(run_one(a, outlets.pop(0), a.jobs * a.threads))
     else:
         check_all(a)
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        for f in concurrent.futures.as_completed([pool.submit(run_one, a, L) for L in outlets]):
+        for f in concurrent.futures.as_completed([pool.submit(run_one, a, L, a.threads) for L in outlets]):
             report(f.result())
     runs.sort(key=lambda r: r["L"])
     steady = [r for r in runs if not r["failed"] and r["steady"]]

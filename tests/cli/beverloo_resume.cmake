@@ -2,7 +2,8 @@
 # outlets of a small discrete silo (W = H = 12 d, 138 grains) run straight through. Run
 # again, every run is reused and the fit is the same. With one run's summary removed (a
 # series stopped after that run's last checkpoint) that run is continued from its
-# checkpoint to the same measures and series, bit for bit, and the others are reused.
+# checkpoint to the same measures and series, bit for bit, on two threads where it began on
+# one, and the others are reused.
 # Another --cap starts every run afresh.
 #   cmake -DPYTHON=<python3> -DSCRIPT=<scripts/beverloo.py> -DSILO=<build/examples/silo>
 #         -DWORK=<scratch dir> -P beverloo_resume.cmake
@@ -61,9 +62,10 @@ endif()
 same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" C)
 same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" k)
 
-# stopped after its last checkpoint: no summary yet
+# stopped after its last checkpoint: no summary yet; continued on another thread count,
+# which is not a setting (the bits do not depend on it)
 file(REMOVE "${out}/L_6/summary.json")
-series(resumed)
+series(resumed --threads 2)
 count("continued from [^\n]*L_6" "${resumed}" 1)
 count("reused from" "${resumed}" 2)
 foreach(key qbar qbar_first_half qbar_second_half T0 steps mean_sweeps cap_hit_fraction max_interpenetration)
