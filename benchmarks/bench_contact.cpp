@@ -14,7 +14,8 @@
 // Timed, with the silo's law (e = 0.5, dt = 1e-3, relative impulse change <= 1e-4 checked
 // every 10 sweeps, cap 1000 sweeps), each with sequential sweeps, coloured ones
 // (SolverParams::coloured, `_coloured`) and coloured ones in 2 strips of grains
-// (SolverParams::strips, `_strips2`, the silo program's default):
+// (SolverParams::strips, `_strips2`), and these with focused sweeps between the checks
+// (SolverParams::focus = 1, `_strips2_focus`, the silo program's default):
 //   pile_W..   `steps` steps (default 2000) of the settled pile;
 //   silo_W..   the outlet L = 14.0625 d opened, the first T time units of the discharge
 //              (default 5: 5000 steps), grains removed below the outlet.
@@ -53,6 +54,7 @@ struct Result {
   double seconds, mean_sweeps, cap_hit_fraction, max_interpenetration, grain_steps, prep_seconds;
   bool coloured;
   int strips;
+  float focus;
   int threads;
 };
 
@@ -62,10 +64,12 @@ struct Setup {
   std::ptrdiff_t parallel_min = Params{}.parallel_min;
 };
 
-/// The sweep of a case: sequential, or coloured in `strips` strips (0: one group).
+/// The sweep of a case: sequential, or coloured in `strips` strips (0: one group), focused
+/// between the checks by `focus` (0: not).
 struct Sweep {
   bool coloured;
   int strips;
+  float focus;
 };
 
 /// The pile in its closed silo with the silo's law, the sweep and the parallel threshold.
@@ -73,6 +77,7 @@ System loaded(const Pile& pile, const PileSpec& spec, const Setup& setup, Sweep 
   Params p = silo_params(spec, 0.5);
   p.solver.coloured = sweep.coloured;
   p.solver.strips = sweep.strips;
+  p.solver.focus = sweep.focus;
   p.parallel_min = setup.parallel_min;
   return load_pile(pile, p);
 }
@@ -105,6 +110,7 @@ Result pile_case(const std::string& name, const Pile& pile, const PileSpec& spec
           prep_seconds,
           sweep.coloured,
           sweep.strips,
+          sweep.focus,
           omp_get_max_threads()};
 }
 
@@ -129,6 +135,7 @@ Result silo_case(const std::string& name, const Pile& pile, const PileSpec& spec
           prep_seconds,
           sweep.coloured,
           sweep.strips,
+          sweep.focus,
           omp_get_max_threads()};
 }
 
@@ -180,8 +187,12 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bench_contact: cannot write %s\n", cached.c_str());
     }
     const Pile& pile = *read;
-    for (const Sweep sweep : {Sweep{false, 0}, Sweep{true, 0}, Sweep{true, 2}}) {
-      const std::string tag = !sweep.coloured ? "" : sweep.strips == 0 ? "_coloured" : "_strips2";
+    for (const Sweep sweep :
+         {Sweep{false, 0, 0.0f}, Sweep{true, 0, 0.0f}, Sweep{true, 2, 0.0f}, Sweep{true, 2, 1.0f}}) {
+      const std::string tag = std::string(!sweep.coloured     ? ""
+                                          : sweep.strips == 0 ? "_coloured"
+                                                              : "_strips2") +
+                              (sweep.focus > 0.0f ? "_focus" : "");
       for (const Result& r : {pile_case("pile_W" + w + tag, pile, spec, setup, sweep, dep.seconds),
                               silo_case("silo_W" + w + tag, pile, spec, setup, sweep, dep.seconds)}) {
         std::printf("%-20s %7zu %9.0f %7llu %8.3f %8.1f %9.4f %10.2e %14.4g %7d%s\n", r.name.c_str(),
@@ -207,6 +218,7 @@ int main(int argc, char** argv) {
                           {"max_interpenetration", r.max_interpenetration},
                           {"coloured", r.coloured},
                           {"strips", r.strips},
+                          {"focus", r.focus},
                           {"tol", 1e-4},
                           {"dt", 1e-3},
                           {"preparation_seconds", r.prep_seconds},

@@ -19,7 +19,7 @@
 //   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
 //       [--fields 1,10] [--field-window 1] [--threads N] [--set coloured=false] [--relax 1] [--cap 1000]
-//       [--no-latch] [--checkpoint-every T]
+//       [--no-latch] [--focus 1] [--checkpoint-every T]
 //   build/examples/silo_discrete --restart DIR/checkpoint.bin --out DIR2 [--end T] [--threads N]
 //
 // --checkpoint-every T: DIR/checkpoint.bin after the first step past each multiple of T
@@ -28,6 +28,10 @@
 // checkpoint's parameters (end, threads, out, cache and checkpoint_every may change).
 // --set strips=N (2 by default): the coloured sweep in N vertical strips of grains, swept at
 // once by the threads (granular/contact/solver.hpp, "Strips"); 0: one group of colours.
+// --focus A (1 by default): between two convergence checks the sweeps go over the
+// contacts beside those whose change at the check exceeded A times the mean (solver.hpp,
+// "Focused sweeps"; the checks still sweep every contact); 0: every sweep over all. 37 %
+// less time for the W = 30 d discharge, 4 % for the W = 90 d one (docs/contact.md).
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
 // --threads threads once there are Params::parallel_min of them (in strips:
@@ -104,6 +108,7 @@ struct Settings {
   bool no_latch = false; ///< let cycling solves run to the cap (SolverParams::latch_cycles off)
   int strips = 2;        ///< coloured sweeps in this many strips of grains (SolverParams::strips)
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
+  double focus = 1.0;    ///< focused sweeps between the checks (SolverParams::focus; 0: off)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
   std::vector<double> fields = {1.0, 10.0};
   double field_window = 1.0;     ///< the fields averaged over [T - this, T + this]
@@ -324,6 +329,8 @@ int main(int argc, char** argv) {
   parameters.whole("strips", s.strips,
                    {0.0, 8.0, false, false, "a whole number of strips in [0, 8] (0: none)"});
   parameters.number("relax", s.relax, {0.0, 2.0, true, true, "a relaxation factor in (0, 2)"});
+  parameters.number("focus", s.focus,
+                    {0.0, 1000.0, false, false, "0 (off) or a factor of the mean change in (0, 1000]"});
   parameters.whole("cap", s.cap, {1.0, 1e7, false, false, "a whole number of sweeps in [1, 1e7]"});
   parameters.times("fields", s.fields);
   parameters.number("field_window", s.field_window,
@@ -448,6 +455,7 @@ int main(int argc, char** argv) {
     p.solver.coloured = s.coloured;
     p.solver.latch_cycles = !s.no_latch;
     p.solver.relax = s.relax;
+    p.solver.focus = static_cast<float>(s.focus);
     p.solver.max_sweeps = s.cap;
     p.solver.strips = s.strips;
     sys = load_pile(*pile, p);
@@ -768,6 +776,7 @@ int main(int argc, char** argv) {
                               {"strips", s.coloured ? s.strips : 0},
                               {"latch_cycles", !s.no_latch},
                               {"relax", s.relax},
+                              {"focus", s.coloured ? s.focus : 0.0},
                               {"fields", s.fields},
                               {"field_window", s.field_window}}}};
   std::ofstream f(s.out + "/summary.json");

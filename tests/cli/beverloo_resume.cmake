@@ -4,7 +4,9 @@
 # series stopped after that run's last checkpoint) that run is continued from its
 # checkpoint to the same measures and series, bit for bit, on two threads where it began on
 # one, and the others are reused.
-# Another --cap starts every run afresh.
+# Another --cap starts every run afresh. Whether a fit comes out (two steady runs of three
+# so small) depends on the realisation, so the series' exit 2 for "no fit" is accepted and
+# every run's Qbar is compared along with C and k (null without a fit).
 #   cmake -DPYTHON=<python3> -DSCRIPT=<scripts/beverloo.py> -DSILO=<build/examples/silo>
 #         -DWORK=<scratch dir> -P beverloo_resume.cmake
 include("${CMAKE_CURRENT_LIST_DIR}/check_continuation.cmake")
@@ -18,7 +20,7 @@ set(common --discrete --W 12 --H 12 --outlets 4.5,6,7.5 --jobs 2 --checkpoint-ev
 function(series lines)
   execute_process(COMMAND "${PYTHON}" "${SCRIPT}" ${common} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE stdout
                   ERROR_VARIABLE stderr)
-  if(NOT rc EQUAL 0)
+  if(NOT rc EQUAL 0 AND NOT (rc EQUAL 2 AND stderr MATCHES "^beverloo: fewer than two steady runs: no fit\n$"))
     message(FATAL_ERROR "beverloo.py ${ARGN}: exit ${rc}: ${stderr}${stdout}")
   endif()
   message(STATUS "beverloo.py ${ARGN}:\n${stdout}")
@@ -59,8 +61,9 @@ file(TIMESTAMP "${out}/L_4.5/summary.json" rewritten "%s")
 if(NOT written STREQUAL rewritten)
   message(FATAL_ERROR "the reused L = 4.5 run was run again")
 endif()
-same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" C)
-same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" k)
+foreach(path C k "runs;0;qbar" "runs;1;qbar" "runs;2;qbar")
+  same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" ${path})
+endforeach()
 
 # stopped after its last checkpoint: no summary yet; continued on another thread count,
 # which is not a setting (the bits do not depend on it)
@@ -72,7 +75,9 @@ foreach(key qbar qbar_first_half qbar_second_half T0 steps mean_sweeps cap_hit_f
   same_value("${WORK}/first/summary.json" "${out}/L_6/summary.json" ${key})
 endforeach()
 same_bytes("${WORK}/first" "${out}/L_6" discharge.csv perfs.tsv)
-same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" C)
+foreach(path C "runs;1;qbar")
+  same_value("${WORK}/first/beverloo.json" "${out}/beverloo.json" ${path})
+endforeach()
 file(READ "${out}/L_6/summary.json" summary)
 if(NOT summary MATCHES "\"restarted_from\": \"[^\"]*L_6/checkpoint.bin\"")
   message(FATAL_ERROR "the continued run does not say it was restarted")

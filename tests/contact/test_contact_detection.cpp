@@ -354,11 +354,17 @@ TEST(ContactDetection, StripsSeparateGrains) {
 
 // A settled 400-disk pile, shuffled sweeps: after 2000 steps, 200 more steps with a
 // rebuild forced at each one (sort, cells, candidates, warm start by key) make no heap
-// allocation at all.
+// allocation at all; sequential (strips -1 below), coloured, in 2 strips, and in 2 strips
+// with focused sweeps.
 TEST(ContactDetection, StepsAllocateNothing) {
-  for (const int strips : {-1, 0, 2}) {
+  struct Sweep {
+    int strips;
+    float focus;
+  };
+  for (const auto [strips, focus] : {Sweep{-1, 0.0f}, Sweep{0, 0.0f}, Sweep{2, 0.0f}, Sweep{2, 1.0f}}) {
     const bool coloured = strips >= 0;
     System s = pile(400, 2048, coloured, std::max(strips, 0));
+    s.params().solver.focus = focus;
     for (int k = 0; k < 2000; ++k) s.step();
     for (int k = 0; k < 5; ++k) s.invalidate(), s.step(); // grow the scratch to the settled pile's size
     const long before = allocations.load();
@@ -368,7 +374,7 @@ TEST(ContactDetection, StepsAllocateNothing) {
       rebuilt += s.step().rebuilt ? 1 : 0;
     }
     const long during = allocations.load() - before;
-    EXPECT_EQ(during, 0) << "strips " << strips;
+    EXPECT_EQ(during, 0) << "strips " << strips << ", focus " << focus;
     EXPECT_EQ(rebuilt, 200u);
   }
 }

@@ -184,7 +184,7 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
 ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts,
                                  const StepLaw& law, const SolverParams& params, std::uint64_t step,
                                  const std::vector<std::uint32_t>& colour_start,
-                                 const std::vector<std::uint32_t>& groups, std::vector<double>& change,
+                                 const std::vector<std::uint32_t>& groups, SweepScratch& scratch,
                                  bool parallel) {
   ContactStats st;
   st.contacts = contacts.size();
@@ -215,6 +215,7 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
     }
   }
   // |dP| and |P| of each contact, recorded in the sweeps that end with a check
+  std::vector<double>& change = scratch.change;
   change.resize(2 * nc);
   const int check = std::max(1, params.check_every);
   const int cap = std::max(1, params.max_sweeps);
@@ -222,6 +223,26 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   bool done = false;
   CycleDetector detector;
   const auto checks = [&](int sweep) { return sweep % check == 0 || sweep == cap; };
+  // the focused sweeps' state: colour q's focused contacts are the first of its own, up to
+  // contacts[focused_end[q] - 1]
+  const bool focus = params.focus > 0.0f;
+  bool focusing = false, start_focus = false;
+  double focus_threshold = 0.0;
+  std::vector<std::uint32_t>& focused_end = scratch.focused_end;
+  if (focus) {
+    // room with headroom, and for the most colours there can be: no allocation when the
+    // contacts grow by a few or the colours by one from step to step
+    auto& grains = scratch.grains;
+    if (grains.capacity() < nc) grains.reserve(nc + nc / 2 + 16);
+    if (scratch.marked.capacity() < bodies.size())
+      scratch.marked.reserve(bodies.size() + bodies.size() / 2 + 16);
+    focused_end.reserve((max_strips + 1) * 64);
+    grains.resize(nc);
+    for (std::size_t m = 0; m < nc; ++m)
+      grains[m] = {contacts[m].i, contacts[m].is_wall() ? contacts[m].i : contacts[m].j};
+    scratch.marked.resize(bodies.size());
+    focused_end.resize(colours);
+  }
   // one colour's contacts: disjoint grains, so any split over threads gives the same bits
   const auto relax_one = [&](std::ptrdiff_t m, bool record) {
     double p = 0.0;
@@ -229,25 +250,82 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
         relax_contact(bodies, contacts[static_cast<std::size_t>(m)], law, params.relax, st.latched, p);
     if (record) change[2 * m] = dp, change[2 * m + 1] = p;
   };
-  const auto range = [&](std::size_t q) {
-    return std::pair{static_cast<std::ptrdiff_t>(colour_start[sequence[q]]),
-                     static_cast<std::ptrdiff_t>(colour_start[sequence[q] + 1])};
+  // the q-th colour of the sequence: its contacts, in a focused sweep its focused ones
+  const auto range = [&](std::size_t q, bool record) {
+    const std::uint32_t colour = sequence[q];
+    return std::pair{
+        static_cast<std::ptrdiff_t>(colour_start[colour]),
+        static_cast<std::ptrdiff_t>(focusing && !record ? focused_end[colour] : colour_start[colour + 1])};
   };
+  // The focus, group by group (a strip's contacts touch its grains only, so the strips'
+  // groups run at once): the grains of the contacts that changed most are marked, then
+  // each colour's contacts beside a marked grain are moved to its front. The contacts of a
+  // colour touch disjoint grains, so their order within it changes no bit of a sweep; the
+  // move swaps only the contacts that enter or leave the focus.
+  const auto mark_group = [&](std::size_t g) {
+    auto& marked = scratch.marked;
+    const auto& grains = scratch.grains;
+    const std::size_t first = colour_start[group_begin(g)], last = colour_start[group_end(g)];
+    for (std::size_t m = first; m < last; ++m)
+      if (change[2 * m] > focus_threshold) marked[grains[m][0]] = 1, marked[grains[m][1]] = 1;
+  };
+  const auto is_focused = [&](std::size_t m) {
+    const auto& grains = scratch.grains;
+    return (scratch.marked[grains[m][0]] | scratch.marked[grains[m][1]]) != 0;
+  };
+  std::array<std::size_t, max_strips + 2> focused_count{};
+  const auto count_group = [&](std::size_t g) {
+    std::size_t n = 0;
+    for (std::size_t m = colour_start[group_begin(g)]; m < colour_start[group_end(g)]; ++m)
+      n += is_focused(m);
+    focused_count[g] = n;
+  };
+  // Once formed, the focus holds up to the next check if it takes at most half of the
+  // contacts: a focused sweep streams its contacts with gaps (8.2 against 6.7 ns a contact
+  // at the W = 90 d opening, one thread) and the check that follows finds the others out of
+  // cache, so that beyond about 60 % the focus saves nothing (docs/contact.md). A focus
+  // that does not hold moves no contact.
+  const auto hold_focus = [&]() {
+    std::size_t n = 0;
+    for (std::size_t g = 0; g < ngroups; ++g) n += focused_count[g];
+    focusing = 2 * n <= nc;
+  };
+  const auto focus_group = [&](std::size_t g) {
+    auto& grains = scratch.grains;
+    for (std::size_t q = group_begin(g); q < group_end(g); ++q) {
+      std::size_t a = colour_start[q], b = colour_start[q + 1];
+      for (;;) { // Hoare's partition: [colour_start[q], a) focused, [b, end) not
+        while (a < b && is_focused(a)) ++a;
+        while (a < b && !is_focused(b - 1)) --b;
+        if (a >= b) break;
+        std::swap(contacts[a], contacts[b - 1]);
+        std::swap(grains[a], grains[b - 1]);
+        ++a, --b;
+      }
+      focused_end[q] = static_cast<std::uint32_t>(a);
+    }
+  };
+  // after each sweep, on one thread: the check, and whether a focus is formed
   const auto checked = [&](int sweep) {
     st.sweeps = sweep;
-    if (!checks(sweep)) return false;
-    double sum_dp = 0.0, sum_p = 0.0;
-    for (std::size_t m = 0; m < nc; ++m) sum_dp += change[2 * m], sum_p += change[2 * m + 1];
-    st.residual = residual(sum_dp, sum_p);
-    if (st.residual <= params.tol) return true;
-    if (params.latch_cycles && !st.latched && detector.cycles(st.residual)) st.latched = true;
-    if (sweep >= cap) return st.cap_hit = true;
+    start_focus = false;
+    if (checks(sweep)) {
+      double sum_dp = 0.0, sum_p = 0.0;
+      for (std::size_t m = 0; m < nc; ++m) sum_dp += change[2 * m], sum_p += change[2 * m + 1];
+      st.residual = residual(sum_dp, sum_p);
+      if (st.residual <= params.tol) return true;
+      if (params.latch_cycles && !st.latched && detector.cycles(st.residual)) st.latched = true;
+      if (sweep >= cap) return st.cap_hit = true;
+      start_focus = focus && !checks(sweep + 1);
+      focus_threshold = static_cast<double>(params.focus) * sum_dp / static_cast<double>(nc);
+      if (start_focus) std::fill(scratch.marked.begin(), scratch.marked.end(), std::uint8_t{0});
+    }
     return false;
   };
   // a group's colours one after another, on the calling thread
   const auto sweep_group = [&](std::size_t g, bool record) {
     for (std::size_t q = group_begin(g); q < group_end(g); ++q) {
-      const auto [first, last] = range(q);
+      const auto [first, last] = range(q, record);
       for (std::ptrdiff_t m = first; m < last; ++m) relax_one(m, record);
     }
   };
@@ -258,10 +336,18 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
       const bool record = checks(sweep);
       for (std::size_t g = 0; g < ngroups; ++g) sweep_group(g, record);
       done = checked(sweep);
+      if (start_focus) {
+        for (std::size_t g = 0; g < ngroups; ++g) mark_group(g);
+        for (std::size_t g = 0; g < ngroups; ++g) count_group(g);
+        hold_focus();
+        if (focusing)
+          for (std::size_t g = 0; g < ngroups; ++g) focus_group(g);
+      }
     }
   } else if (!groups.empty()) {
     // the strips at once (their contacts touch disjoint grains: any thread takes any strip
-    // for the same bits), then the interface; two barriers a sweep
+    // for the same bits), then the interface; two barriers a sweep, four or five more
+    // where a focus is formed
     const auto strips = static_cast<std::ptrdiff_t>(ngroups - 1);
 #pragma omp parallel
     {
@@ -274,6 +360,20 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
           sweep_group(ngroups - 1, record);
           done = checked(sweep); // the single's barrier: every thread sees `done`
         }
+        if (start_focus) { // every thread sees the single's flags
+#pragma omp for schedule(static)
+          for (std::ptrdiff_t g = 0; g < strips; ++g) mark_group(static_cast<std::size_t>(g));
+#pragma omp single
+          mark_group(ngroups - 1); // the interface's grains are the strips' as well
+#pragma omp for schedule(static)
+          for (std::ptrdiff_t g = 0; g <= strips; ++g) count_group(static_cast<std::size_t>(g));
+#pragma omp single
+          hold_focus();
+          if (focusing) {
+#pragma omp for schedule(static)
+            for (std::ptrdiff_t g = 0; g <= strips; ++g) focus_group(static_cast<std::size_t>(g));
+          }
+        }
       }
     }
   } else {
@@ -282,12 +382,18 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
       for (int sweep = 1; !done; ++sweep) {
         const bool record = checks(sweep);
         for (std::size_t q = 0; q < colours; ++q) {
-          const auto [first, last] = range(q);
+          const auto [first, last] = range(q, record);
 #pragma omp for schedule(static)
           for (std::ptrdiff_t m = first; m < last; ++m) relax_one(m, record);
         }
 #pragma omp single
-        done = checked(sweep); // the single's barrier: every thread sees `done`
+        {
+          done = checked(sweep); // the single's barrier: every thread sees `done`
+          if (start_focus) {
+            mark_group(0), count_group(0), hold_focus();
+            if (focusing) focus_group(0);
+          }
+        }
       }
     }
   }

@@ -77,6 +77,8 @@ void System::compact() {
 void System::rebuild() {
   // keep the impulses by key, sorted for the look-up after the new list is built
   saved_.clear();
+  // room for every contact: the number that carry impulses varies from rebuild to rebuild
+  if (saved_.capacity() < contacts_.size()) saved_.reserve(contacts_.capacity());
   for (const Contact& c : contacts_)
     if (c.pn != 0.0 || c.pt != 0.0) saved_.push_back({c.key, c.pn, c.pt});
   std::sort(saved_.begin(), saved_.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
@@ -218,7 +220,7 @@ ContactStats System::step() {
     colouring_stale_ = false;
     const bool in_strips = !colouring_.groups.empty();
     st = solve_nlgs_coloured(bodies_, contacts_, law, p.solver, steps_, colouring_.start, colouring_.groups,
-                             change_, nc >= (in_strips ? p.strips_parallel_min : p.parallel_min));
+                             scratch_, nc >= (in_strips ? p.strips_parallel_min : p.parallel_min));
   } else
     st = solve_nlgs(bodies_, contacts_, law, p.solver, steps_, order_);
   st.rebuilt = rebuilt;

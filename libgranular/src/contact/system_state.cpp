@@ -12,7 +12,7 @@
 
 namespace granular::contact {
 namespace {
-constexpr std::uint64_t state_version = 2; // 2: the grains' strips
+constexpr std::uint64_t state_version = 3; // 2: the grains' strips; 3: SolverParams::focus
 /// the sizes of the records written as bytes: a build whose records differ refuses the state
 constexpr std::uint64_t record_sizes[] = {sizeof(Params), sizeof(Segment), sizeof(WallVelocity),
                                           sizeof(Contact), sizeof(ContactStats)};
@@ -36,12 +36,15 @@ void System::save(StateWriter& w) const {
 }
 
 System System::load(StateReader& r) {
-  if (r.get<std::uint64_t>() != state_version)
+  const auto version = r.get<std::uint64_t>();
+  if (version != state_version && version != 2)
     throw std::runtime_error("a contact System of another version");
   for (const std::uint64_t size : record_sizes)
     if (r.get<std::uint64_t>() != size)
       throw std::runtime_error("a contact System of another build's records");
-  System s(r.get<Params>());
+  auto params = r.get<Params>();
+  if (version == 2) params.solver.focus = 0.0f; // the bytes of its padding then: no focus
+  System s(params);
   s.disks_.for_each_array([&](auto& v) { r.get(v); });
   const std::size_t n = s.disks_.size();
   bool same = true;

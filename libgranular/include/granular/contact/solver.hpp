@@ -94,8 +94,26 @@
 // gives the same bits, and so does one thread; S, not the thread count, sets the order.
 // At W = 90 d on two threads the discharge's first time unit takes 20 % less time in 2
 // strips than with the plain coloured sweep (bench_contact, docs/contact.md).
+//
+// Focused sweeps (SolverParams::focus = a > 0, coloured). A check's sweep goes over every
+// contact; the sweeps between two checks go only over the contacts near those that
+// changed most in it: every contact with a grain of a contact whose |dP| exceeded a times
+// the check's mean |dP|. In a flowing silo the change left after the first sweeps lies on
+// few contacts (half of it on 0.3 to 4 % of them, nine tenths on 2 to 12 %, docs/contact.md)
+// while the rest of the pile is already at its fixed point. At each check the focused
+// contacts are moved to the front of their colour (the contacts of a colour touch
+// disjoint grains, so their order within it changes no bit of a sweep), and the sweeps
+// up to the next check stream through those fronts. A focus that takes more than half of
+// the contacts is not held: the sweeps up to the next check go over all (beyond about
+// 60 % a focused sweep saves nothing, its contacts streamed with gaps and the next check
+// finding the others out of cache). Convergence is still judged on a full sweep, by the
+// same sum|dP| / sum|P| <= tol: a focused solve stops only where a full sweep meets the
+// tolerance, so the focus changes how the solve gets there, not what it accepts. The
+// focus depends on the recorded changes only, so the bits are the same on any number of
+// threads. `ContactStats::sweeps` counts the focused sweeps as sweeps.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -135,12 +153,17 @@ inline constexpr std::size_t max_strips = 8;
 
 /// Parameters of the NLGS solve.
 struct SolverParams {
-  double tol = 1e-4;          ///< converged when sum|dP| / sum|P| over a sweep <= tol
-  int check_every = 10;       ///< sweeps between convergence checks
-  int max_sweeps = 1000;      ///< cap (the statistics record when it is hit)
-  double relax = 1.0;         ///< relaxation of each local update, in (0, 2)
-  bool shuffle = false;       ///< sweep in a random order drawn anew each step (coloured: of the colours)
-  bool coloured = false;      ///< coloured sweeps (above), parallel over each colour's contacts
+  double tol = 1e-4;     ///< converged when sum|dP| / sum|P| over a sweep <= tol
+  int check_every = 10;  ///< sweeps between convergence checks
+  int max_sweeps = 1000; ///< cap (the statistics record when it is hit)
+  double relax = 1.0;    ///< relaxation of each local update, in (0, 2)
+  bool shuffle = false;  ///< sweep in a random order drawn anew each step (coloured: of the colours)
+  bool coloured = false; ///< coloured sweeps (above), parallel over each colour's contacts
+  /// coloured: between two checks, sweep only the contacts beside those whose change at
+  /// the check exceeded this many times its mean (focused sweeps, above); 0: every sweep
+  /// over all. (A float in the padding after `coloured`: the states written before it had
+  /// none, System::load sets it to 0 for them.)
+  float focus = 0.0f;
   std::uint64_t seed = 12345; ///< seed of the shuffle (with the step number: deterministic)
   bool latch_cycles = true;   ///< on a cycle of the sweeps, keep contacts with P_n > 0 active (above)
   int strips =
@@ -193,6 +216,14 @@ private:
   std::vector<std::uint32_t> colour_of_; ///< scratch: each contact's colour
 };
 
+/// The scratch arrays of the coloured solve (capacities reused: no allocation once grown).
+struct SweepScratch {
+  std::vector<double> change;                       ///< per contact at a check: |dP|, |P|
+  std::vector<std::array<std::uint32_t, 2>> grains; ///< per contact: its grains (a wall's: i twice)
+  std::vector<std::uint8_t> marked;                 ///< per body: a grain of a contact that changed most
+  std::vector<std::uint32_t> focused_end;           ///< per colour: the end of its focused contacts
+};
+
 /// Solve the step's contact problem by NLGS. `bodies` hold v_free on entry (the walls after
 /// the disks) and v^{n+1} on return; contacts enter with their warm-start impulses and leave with
 /// the solution. `order` is scratch (its capacity is reused: no allocation once grown).
@@ -201,12 +232,13 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
 
 /// The same with coloured sweeps. `contacts` are grouped by colour: colour k is
 /// contacts[colour_start[k]] .. contacts[colour_start[k + 1] - 1] (a list put in the order of
-/// its Colouring::build); `groups` are the Colouring's (empty: no strips); `change` is
-/// scratch (capacity reused); threads join when `parallel`.
+/// its Colouring::build); `groups` are the Colouring's (empty: no strips); `scratch` holds
+/// the work arrays; threads join when `parallel`. With a focus (SolverParams::focus) the
+/// contacts of a colour may leave in another order within it.
 ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts,
                                  const StepLaw& law, const SolverParams& params, std::uint64_t step,
                                  const std::vector<std::uint32_t>& colour_start,
-                                 const std::vector<std::uint32_t>& groups, std::vector<double>& change,
+                                 const std::vector<std::uint32_t>& groups, SweepScratch& scratch,
                                  bool parallel);
 
 } // namespace granular::contact

@@ -185,10 +185,10 @@ private:
   std::vector<Contact> grouped_;       // scratch: contacts_ put in colour order
   std::vector<std::uint8_t> strip_of_; // each grain's strip at the last rebuild (empty: none)
   int sorted_strips_ = 0;              // the strips of the last rebuild's sort (0: none)
-  std::vector<double> change_;
-  bool colouring_stale_ = true;      // contacts_ changed since colouring_ was built
-  std::vector<std::uint32_t> index_; // id -> index
-  std::vector<std::uint32_t> remap_; // old index -> new index (compaction)
+  SweepScratch scratch_;               // the coloured solve's
+  bool colouring_stale_ = true;        // contacts_ changed since colouring_ was built
+  std::vector<std::uint32_t> index_;   // id -> index
+  std::vector<std::uint32_t> remap_;   // old index -> new index (compaction)
   std::vector<unsigned char> keep_;
   bool need_rebuild_ = true;
   double time_ = 0.0;
