@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
   setup.parallel_min = parallel_min;
   std::vector<double> widths = {30.0};
   if (full) widths.push_back(90.0);
-  std::printf("%-20s %7s %9s %7s %8s %8s %9s %10s %14s %7s\n", "case", "grains", "contacts", "steps",
+  std::printf("%-24s %7s %9s %7s %8s %8s %9s %10s %14s %7s\n", "case", "grains", "contacts", "steps",
               "seconds", "sweeps", "cap_hit", "max_pen", "grain-steps/s", "threads");
   std::vector<Result> results;
   for (const double W : widths) {
@@ -195,7 +195,7 @@ int main(int argc, char** argv) {
                               (sweep.focus > 0.0f ? "_focus" : "");
       for (const Result& r : {pile_case("pile_W" + w + tag, pile, spec, setup, sweep, dep.seconds),
                               silo_case("silo_W" + w + tag, pile, spec, setup, sweep, dep.seconds)}) {
-        std::printf("%-20s %7zu %9.0f %7llu %8.3f %8.1f %9.4f %10.2e %14.4g %7d%s\n", r.name.c_str(),
+        std::printf("%-24s %7zu %9.0f %7llu %8.3f %8.1f %9.4f %10.2e %14.4g %7d%s\n", r.name.c_str(),
                     r.grains, r.contacts, static_cast<unsigned long long>(r.steps), r.seconds, r.mean_sweeps,
                     r.cap_hit_fraction, r.max_interpenetration, r.grain_steps / r.seconds, r.threads,
                     r.cap_hit_fraction > 0.01 ? "  NOT CONVERGED (cap hit on > 1 % of steps)" : "");
