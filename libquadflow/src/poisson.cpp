@@ -5,6 +5,7 @@
 #include "quadflow/solvers/finite_volume.hpp"
 #include "quadflow/solvers/galerkin.hpp"
 #include "quadflow/solvers/krylov.hpp"
+#include "quadflow/tree/block_side.hpp"
 #include "quadflow/tree/iterate.hpp"
 
 #include <array>
@@ -27,7 +28,7 @@ constexpr Halo five_point{1, false};
 template <int BT>
 inline void solve_row(double* e, const double* rest, const double* west_weight, const double* inverse,
                       int B_rt) {
-  const int B = BT > 0 ? BT : B_rt;
+  const int B = block_side<BT>(B_rt);
   double left = e[-1];
   for (int i = 0; i < B; ++i) {
     left = (rest[i] + west_weight[i] * left) * inverse[i];
@@ -46,8 +47,8 @@ template <int BT>
 inline void relax_interior_block(double* e, const double* r, const double* ax, const double* ay,
                                  const double* inverse, int B_rt, std::ptrdiff_t P_rt, double h2) {
   constexpr int most = 64; // Tree's largest block side
-  const int B = BT > 0 ? BT : B_rt;
-  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const int B = block_side<BT>(B_rt);
+  const std::ptrdiff_t P = block_stride<BT>(P_rt);
   double rest[most], west_weight[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
@@ -119,8 +120,8 @@ inline void relax_jump_block(double* e, const double* r, const double* ax, const
                              const double* inverse, int B_rt, std::ptrdiff_t P_rt, double h2, bool jw,
                              bool je, bool js, bool jn, const CoarseFaces& coarse) {
   constexpr int most = 64; // Tree's largest block side
-  const int B = BT > 0 ? BT : B_rt;
-  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const int B = block_side<BT>(B_rt);
+  const std::ptrdiff_t P = block_stride<BT>(P_rt);
   double rest[most], west_weight[most];
   for (int j = 0; j < B; ++j) {
     const int row = j * static_cast<int>(P);
@@ -493,12 +494,10 @@ void Poisson::relax(int k, bool coarser, bool refined) {
     if (nb[west] != Tree::Topo::missing && nb[east] != Tree::Topo::missing &&
         nb[south] != Tree::Topo::missing && nb[north] != Tree::Topo::missing) {
       const double* inverse = t_.cells(inverse_diagonal_, b);
-      if (t_.block_size() == 8)
-        relax_interior_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, 8, t_.stride(),
-                                h2);
-      else
-        relax_interior_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, t_.block_size(),
-                                t_.stride(), h2);
+      with_block_side(t_.block_size(), [&](auto side) {
+        relax_interior_block<decltype(side)::value>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse,
+                                                    t_.block_size(), t_.stride(), h2);
+      });
       return;
     }
     const auto& key = t_.topology().key(b);
@@ -508,12 +507,10 @@ void Poisson::relax(int k, bool coarser, bool refined) {
     const double* inverse = t_.cells(inverse_diagonal_, b);
     const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
     const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
-    if (B == 8)
-      relax_jump_block<8>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, 8, t_.stride(), h2, jw,
-                          je, js, jn, coarse);
-    else
-      relax_jump_block<0>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, B, t_.stride(), h2, jw,
-                          je, js, jn, coarse);
+    with_block_side(B, [&](auto side) {
+      relax_jump_block<decltype(side)::value>(e, r, t_.face_x(alpha_, b), t_.face_y(alpha_, b), inverse, B,
+                                              t_.stride(), h2, jw, je, js, jn, coarse);
+    });
   });
 }
 

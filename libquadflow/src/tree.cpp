@@ -2,6 +2,7 @@
 // transfer. The equations and choices are in tree/tree.hpp.
 #include "quadflow/tree/tree.hpp"
 
+#include "quadflow/tree/block_side.hpp"
 #include "quadflow/tree/owned.hpp"
 
 #include <algorithm>
@@ -29,8 +30,8 @@ const int west = dir(-1, 0), east = dir(1, 0), south = dir(0, -1), north = dir(0
 template <int BT, int D>
 void copy_same_level_rings(double* a, const std::int32_t* nb, std::int32_t b, std::ptrdiff_t S, int B_rt,
                            std::ptrdiff_t P_rt, int d_rt, bool corners) {
-  const int B = BT > 0 ? BT : B_rt, d = D > 0 ? D : d_rt;
-  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const int B = block_side<BT>(B_rt), d = D > 0 ? D : d_rt;
+  const std::ptrdiff_t P = block_stride<BT>(P_rt);
   const auto block = [&](std::int32_t n) { return a + (n - b) * S; };
   if (nb[south] >= 0) {
     const double* s = block(nb[south]) + B * P;
@@ -68,8 +69,8 @@ void copy_same_level_rings(double* a, const std::int32_t* nb, std::int32_t b, st
 /// additions as restrict_average, in the same order. BT as above.
 template <int BT>
 void restrict_average_quadrant(const double* child, double* dst, int B_rt, std::ptrdiff_t P_rt) {
-  const int B = BT > 0 ? BT : B_rt, half = B / 2;
-  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const int B = block_side<BT>(B_rt), half = B / 2;
+  const std::ptrdiff_t P = block_stride<BT>(P_rt);
   double column[64];
   for (int j = 0; j < half; ++j) {
     const double* r0 = child + 2 * j * P;
@@ -283,10 +284,8 @@ void Tree::restrict_block(Scalar f, std::int32_t b) {
     const double* child = cells(f, first + c);
     double* dst = parent + (c & 1) * half + (c >> 1) * half * P_;
     if (ops.restriction == restrict_average) {
-      if (B_ == 8)
-        restrict_average_quadrant<8>(child, dst, B_, P_);
-      else
-        restrict_average_quadrant<0>(child, dst, B_, P_);
+      with_block_side(
+          B_, [&](auto side) { restrict_average_quadrant<decltype(side)::value>(child, dst, B_, P_); });
     } else {
       for (int j = 0; j < half; ++j)
         for (int i = 0; i < half; ++i) dst[i + j * P_] = ops.restriction(child + 2 * i + 2 * j * P_, P_);
@@ -383,12 +382,15 @@ void Tree::fill_block_ghosts(Scalar f, std::int32_t b, Halo halo) {
   const auto P = P_;
   const std::int32_t* nb = topo_.neighbours(b);
   const auto S = static_cast<std::ptrdiff_t>(S_);
-  if (B == 8 && d == 1)
-    copy_same_level_rings<8, 1>(a, nb, b, S, B, P, d, halo.corners);
-  else if (B == 8 && d == 2)
-    copy_same_level_rings<8, 2>(a, nb, b, S, B, P, d, halo.corners);
-  else
-    copy_same_level_rings<0, 0>(a, nb, b, S, B, P, d, halo.corners);
+  with_block_side(B, [&](auto side) {
+    constexpr int BT = decltype(side)::value;
+    if (BT > 0 && d == 1)
+      copy_same_level_rings<BT, 1>(a, nb, b, S, B, P, d, halo.corners);
+    else if (BT > 0 && d == 2)
+      copy_same_level_rings<BT, 2>(a, nb, b, S, B, P, d, halo.corners);
+    else
+      copy_same_level_rings<0, 0>(a, nb, b, S, B, P, d, halo.corners);
+  });
   // regions whose neighbour is coarser: prolonged from the parent's ring
   const int lo[3] = {-d, 0, B}, hi[3] = {0, B, B + d};
   for (int c = 0; c < Topo::neighbourhood; ++c) {

@@ -5,6 +5,7 @@
 #include "quadflow/solvers/finite_volume.hpp"
 #include "quadflow/solvers/galerkin.hpp"
 #include "quadflow/solvers/krylov.hpp"
+#include "quadflow/tree/block_side.hpp"
 #include "quadflow/tree/iterate.hpp"
 
 #include <cmath>
@@ -138,8 +139,8 @@ template <int BT>
 inline void relax_row(double* u, double* v, const double* ru, const double* rv, const double* inv_dx,
                       const double* inv_dy, const Coefficients& k, int j, std::ptrdiff_t P_rt, double h2) {
   constexpr int most = 64; // Tree's largest block side
-  const int B = BT > 0 ? BT : k.B;
-  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const int B = block_side<BT>(k.B);
+  const std::ptrdiff_t P = block_stride<BT>(P_rt);
   double Kx[most], ax_u[most], ax_v[most], Ky[most], ay_c[most], ay_u[most], ay_v[most];
   const int row = j * static_cast<int>(P);
   const double* ix = inv_dx + row;
@@ -407,10 +408,10 @@ void Viscosity::relax(int k, bool coarser, bool refined) {
     const double* inv_dy = t_.cells(inverse_diagonal_.y, b);
     const Coefficients coef = coefficients(t_, face_eta_, vertex_eta_, b);
     const double h2 = t_.h(b) * t_.h(b);
-    if (B == 8)
-      for (int j = 0; j < 8; ++j) relax_row<8>(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
-    else
-      for (int j = 0; j < B; ++j) relax_row<0>(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
+    with_block_side(B, [&](auto side) {
+      constexpr int BT = decltype(side)::value;
+      for (int j = 0; j < block_side<BT>(B); ++j) relax_row<BT>(u, v, ru, rv, inv_dx, inv_dy, coef, j, P, h2);
+    });
   });
 }
 

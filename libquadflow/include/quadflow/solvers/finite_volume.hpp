@@ -5,6 +5,7 @@
 // limit of a face velocity, shared by the advection schemes.
 #pragma once
 
+#include "quadflow/tree/block_side.hpp"
 #include "quadflow/tree/iterate.hpp"
 #include "quadflow/tree/tree.hpp"
 
@@ -23,8 +24,8 @@ template <int BT>
 inline double divergence_residual_block(const double* u, const double* f, const double* lam, const double* fx,
                                         const double* fy, double* r, double inv_h, int B_rt,
                                         std::ptrdiff_t P_rt) {
-  const int B = BT > 0 ? BT : B_rt;
-  const std::ptrdiff_t P = BT > 0 ? BT + 2 * Tree::G : P_rt;
+  const int B = block_side<BT>(B_rt);
+  const std::ptrdiff_t P = block_stride<BT>(P_rt);
   double worst = 0.0;
   for (int j = 0; j < B; ++j)
     for (int i = 0; i < B; ++i) {
@@ -52,8 +53,9 @@ inline double divergence_residual(Tree& t, std::int32_t b, FaceVector flux, Scal
   const double* fy = t.face_y(flux, b);
   double* r = t.cells(out, b);
   const double inv_h = 1.0 / t.h(b);
-  return B == 8 ? detail::divergence_residual_block<8>(u, f, lam, fx, fy, r, inv_h, B, P)
-                : detail::divergence_residual_block<0>(u, f, lam, fx, fy, r, inv_h, B, P);
+  return with_block_side(B, [&](auto side) {
+    return detail::divergence_residual_block<decltype(side)::value>(u, f, lam, fx, fy, r, inv_h, B, P);
+  });
 }
 
 /// courant / max over the leaves' faces of |u_n| / h: the step at that Courant number
