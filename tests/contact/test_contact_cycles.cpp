@@ -15,14 +15,14 @@
 #include <granular/contact/cycles.hpp>
 #include <granular/contact/silo.hpp>
 
+#include "stalled_step.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <optional>
 #include <random>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -94,18 +94,10 @@ TEST(ContactCycles, SlowSolvesAreNotCycles) {
 
 /// the System of the stalled step, with the silo's law and solver and the given latch and cap
 granular::contact::System stalled_step(bool latch, int cap) {
-  using namespace granular::contact;
-  PileSpec spec;
-  spec.W = 30.0, spec.H = 30.0, spec.dt = 0.004;
-  const std::optional<Pile> pile =
-      read_pile(std::string(QF_CONTACT_DATA_DIR) + "/stalled_step_w30_dt4e-3.bin", spec);
-  if (!pile) throw std::runtime_error("cannot read the stalled step's state");
-  Params p = silo_params(spec, 0.5);
-  p.solver.latch_cycles = latch;
-  p.solver.max_sweeps = cap;
-  System s = load_pile(*pile, p);
-  open_outlet(s, spec.W, 14.0625);
-  return s;
+  return stalled_step_silo([&](granular::contact::Params& p) {
+    p.solver.latch_cycles = latch;
+    p.solver.max_sweeps = cap;
+  });
 }
 
 TEST(ContactCycles, WithoutTheLatchTheStalledStepCycles) {
@@ -131,16 +123,11 @@ TEST(ContactCycles, TheLatchLetsTheStalledStepConverge) {
   // passive by its predicted gap. g_hat is that of the activation test, on the velocity
   // without the contact's own impulse, b_n = u_n - W_nn P_n; an active contact with
   // g_hat > 0 is one the latch holds
-  const auto& d = s.disks();
   const double h = 0.004, theta = 0.5, mu = 0.5;
   double worst_normal = 0.0, worst_stick = 0.0;
   std::size_t latched_open = 0, sliding = 0;
   for (const auto& c : s.contacts()) {
-    const bool wall = c.is_wall();
-    const double vjx = wall ? 0.0 : d.vx[c.j], vjy = wall ? 0.0 : d.vy[c.j];
-    const double spin = d.r[c.i] * d.omega[c.i] + (wall ? 0.0 : d.r[c.j] * d.omega[c.j]);
-    const double un = (vjx - d.vx[c.i]) * c.nx + (vjy - d.vy[c.i]) * c.ny;
-    const double ut = -(vjx - d.vx[c.i]) * c.ny + (vjy - d.vy[c.i]) * c.nx - spin;
+    const auto [un, ut] = local_velocity(s, c);
     const double bn = un - c.wn * c.pn;
     const double g_hat = c.gap + h * (1.0 - theta) * c.un0 + h * (1.0 - theta * c.en) * bn;
     if (c.pn > 0.0) {

@@ -12,6 +12,8 @@
 //   two, and on the plain coloured sweeps of one and two threads give the same bits.
 #include <granular/contact/silo.hpp>
 
+#include "stalled_step.hpp"
+
 #include <gtest/gtest.h>
 
 #include <omp.h>
@@ -20,8 +22,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -34,35 +34,23 @@ constexpr double h = 0.004;
 /// the System of the stalled step with coloured sweeps, `strips` strips and focus `focus`;
 /// the sweeps run on the threads from `parallel_min` contacts
 System stalled_step(float focus, int strips, std::ptrdiff_t parallel_min) {
-  PileSpec spec;
-  spec.W = 30.0, spec.H = 30.0, spec.dt = h;
-  const std::optional<Pile> pile =
-      read_pile(std::string(QF_CONTACT_DATA_DIR) + "/stalled_step_w30_dt4e-3.bin", spec);
-  if (!pile) throw std::runtime_error("cannot read the stalled step's state");
-  Params p = silo_params(spec, 0.5);
-  p.solver.coloured = true;
-  p.solver.strips = strips;
-  p.solver.focus = focus;
-  p.solver.max_sweeps = 20000;
-  p.parallel_min = p.strips_parallel_min = parallel_min;
-  System s = load_pile(*pile, p);
-  open_outlet(s, spec.W, 14.0625);
-  return s;
+  return stalled_step_silo([&](Params& p) {
+    p.solver.coloured = true;
+    p.solver.strips = strips;
+    p.solver.focus = focus;
+    p.solver.max_sweeps = 20000;
+    p.parallel_min = p.strips_parallel_min = parallel_min;
+  });
 }
 
 /// the worst departure from the law at the end velocities (the walls at rest): an active
 /// contact's normal velocity from its target and a sticking one's slip; a passive one
 /// that its predicted gap makes active must not approach faster than its target
 double worst_off_the_law(const System& s) {
-  const auto& d = s.disks();
   const double theta = 0.5, mu = 0.5;
   double worst = 0.0;
   for (const auto& c : s.contacts()) {
-    const bool wall = c.is_wall();
-    const double vjx = wall ? 0.0 : d.vx[c.j], vjy = wall ? 0.0 : d.vy[c.j];
-    const double spin = d.r[c.i] * d.omega[c.i] + (wall ? 0.0 : d.r[c.j] * d.omega[c.j]);
-    const double un = (vjx - d.vx[c.i]) * c.nx + (vjy - d.vy[c.i]) * c.ny;
-    const double ut = -(vjx - d.vx[c.i]) * c.ny + (vjy - d.vy[c.i]) * c.nx - spin;
+    const auto [un, ut] = local_velocity(s, c);
     const double g_hat = c.gap + h * (1.0 - theta) * c.un0 + h * (1.0 - theta * c.en) * (un - c.wn * c.pn);
     if (c.pn > 0.0) {
       worst = std::max(worst, std::abs(un - c.target));

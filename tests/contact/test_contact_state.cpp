@@ -7,6 +7,8 @@
 // one, and the sequential sweep. A truncated state is refused.
 #include <granular/contact/silo.hpp>
 
+#include "stalled_step.hpp"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -22,17 +24,11 @@ using namespace granular::contact;
 
 /// the sweeps compared: sequential (-1), coloured (0), coloured in that many strips
 System opened_silo(int sweep) {
-  PileSpec spec;
-  spec.W = 30.0, spec.H = 30.0, spec.dt = 0.004;
-  const auto pile = read_pile(std::string(QF_CONTACT_DATA_DIR) + "/stalled_step_w30_dt4e-3.bin", spec);
-  if (!pile) throw std::runtime_error("cannot read the stalled step's state");
-  Params p = silo_params(spec, 0.5);
-  p.solver.coloured = sweep >= 0;
-  p.solver.strips = std::max(sweep, 0);
-  p.parallel_min = p.strips_parallel_min = 64;
-  System s = load_pile(*pile, p);
-  open_outlet(s, spec.W, 14.0625);
-  return s;
+  return stalled_step_silo([&](Params& p) {
+    p.solver.coloured = sweep >= 0;
+    p.solver.strips = std::max(sweep, 0);
+    p.parallel_min = p.strips_parallel_min = 64;
+  });
 }
 
 /// every disk array and every candidate's impulses, the same bytes
