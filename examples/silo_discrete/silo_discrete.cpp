@@ -30,8 +30,9 @@
 // once by the threads (granular/contact/solver.hpp, "Strips"); 0: one group of colours.
 // --focus A (1 by default): between two convergence checks the sweeps go over the
 // contacts beside those whose change at the check exceeded A times the mean (solver.hpp,
-// "Focused sweeps"; the checks still sweep every contact); 0: every sweep over all. 37 %
-// less time for the W = 30 d discharge, 4 % for the W = 90 d one (docs/contact.md).
+// "Focused sweeps"; the checks still sweep every contact); 0: every sweep over all. On
+// one thread 37 % less time for the W = 30 d discharge and 4 % for the W = 90 d one's first
+// 20 time units; on two threads the same pace at W = 90 d (docs/contact.md).
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
 // --threads threads once there are Params::parallel_min of them (in strips:
