@@ -31,7 +31,7 @@
 // --focus A (1 by default): between two convergence checks the sweeps go over the
 // contacts beside those whose change at the check exceeded A times the mean (solver.hpp,
 // "Focused sweeps"; the checks still sweep every contact); 0: every sweep over all. On
-// one thread 37 % less time for the W = 30 d discharge and 4 % for the W = 90 d one's first
+// one thread 32 % less time for the W = 30 d discharge and 4 % for the W = 90 d one's first
 // 20 time units; on two threads the same pace at W = 90 d (docs/contact.md).
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on

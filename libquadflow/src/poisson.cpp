@@ -42,7 +42,7 @@ inline void solve_row(double* e, const double* rest, const double* west_weight, 
 /// first (no dependence from one cell to the next), and the sequential pass carries one
 /// multiply-add and a product per cell, where the whole stencil and a division stood on the
 /// chain from one cell to the next. The same sweep, in the same order. inverse: the cells'
-/// 1 / diag (interior_inverse_diagonal).
+/// 1 / diag (inverse_diagonal without jumps).
 template <int BT>
 inline void relax_interior_block(double* e, const double* r, const double* ax, const double* ay,
                                  const double* inverse, int B_rt, std::ptrdiff_t P_rt, double h2) {
@@ -61,18 +61,6 @@ inline void relax_interior_block(double* e, const double* r, const double* ax, c
     }
     solve_row<BT>(e + row, rest, west_weight, inverse + row, B);
   }
-}
-
-/// 1 / diag of the interior sweep's equations, as it formed them
-inline void interior_inverse_diagonal(double* inverse, const double* ax, const double* ay, const double* lam,
-                                      int B, std::ptrdiff_t P, double h2) {
-  for (int j = 0; j < B; ++j)
-    for (int i = 0; i < B; ++i) {
-      const auto c = i + j * P;
-      const double aw = ax[i + j * (B + 1)], ae = ax[i + 1 + j * (B + 1)];
-      const double as = ay[i + j * B], an = ay[i + (j + 1) * B];
-      inverse[c] = 1.0 / (aw + ae + as + an - (lam ? lam[c] * h2 : 0.0));
-    }
 }
 
 /// The coarse value at a fine cell's position along a coarse face, quadratic through the
@@ -154,10 +142,11 @@ inline void relax_jump_block(double* e, const double* r, const double* ax, const
   }
 }
 
-/// 1 / diag of the jump sweep's equations, as it formed them: a jump face's coupling puts a
-/// third of its alpha on the diagonal (jump_ghost)
-inline void jump_inverse_diagonal(double* inverse, const double* ax, const double* ay, const double* lam,
-                                  int B, std::ptrdiff_t P, double h2, bool jw, bool je, bool js, bool jn) {
+/// 1 / diag of the sweeps' equations: a jump face's coupling puts a third of its alpha on
+/// the diagonal (jump_ghost); without jumps aw + ae + as + an - lambda h^2 (without lambda
+/// the same bits in either order: -0 + aw is aw)
+inline void inverse_diagonal(double* inverse, const double* ax, const double* ay, const double* lam, int B,
+                             std::ptrdiff_t P, double h2, bool jw, bool je, bool js, bool jn) {
   for (int j = 0; j < B; ++j)
     for (int i = 0; i < B; ++i) {
       const auto c = i + j * P;
@@ -243,10 +232,7 @@ void Poisson::set_inverse_diagonal() {
     const std::int32_t* nb = topo.neighbours(b);
     const bool jw = nb[west] == Tree::Topo::missing, je = nb[east] == Tree::Topo::missing;
     const bool js = nb[south] == Tree::Topo::missing, jn = nb[north] == Tree::Topo::missing;
-    if (jw || je || js || jn)
-      jump_inverse_diagonal(inverse, ax, ay, lam, B, P, h2, jw, je, js, jn);
-    else
-      interior_inverse_diagonal(inverse, ax, ay, lam, B, P, h2);
+    inverse_diagonal(inverse, ax, ay, lam, B, P, h2, jw, je, js, jn);
   });
 }
 

@@ -384,12 +384,11 @@ void Tree::fill_block_ghosts(Scalar f, std::int32_t b, Halo halo) {
   const auto S = static_cast<std::ptrdiff_t>(S_);
   with_block_side(B, [&](auto side) {
     constexpr int BT = decltype(side)::value;
-    if (BT > 0 && d == 1)
-      copy_same_level_rings<BT, 1>(a, nb, b, S, B, P, d, halo.corners);
-    else if (BT > 0 && d == 2)
-      copy_same_level_rings<BT, 2>(a, nb, b, S, B, P, d, halo.corners);
-    else
-      copy_same_level_rings<0, 0>(a, nb, b, S, B, P, d, halo.corners);
+    if constexpr (BT > 0) { // the depths of the default halos compiled too
+      if (d == 1) return copy_same_level_rings<BT, 1>(a, nb, b, S, B, P, d, halo.corners);
+      if (d == 2) return copy_same_level_rings<BT, 2>(a, nb, b, S, B, P, d, halo.corners);
+    }
+    copy_same_level_rings<0, 0>(a, nb, b, S, B, P, d, halo.corners);
   });
   // regions whose neighbour is coarser: prolonged from the parent's ring
   const int lo[3] = {-d, 0, B}, hi[3] = {0, B, B + d};

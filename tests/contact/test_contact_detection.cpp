@@ -355,7 +355,7 @@ TEST(ContactDetection, StripsSeparateGrains) {
 // A settled 400-disk pile, shuffled sweeps: after 2000 steps, 200 more steps with a
 // rebuild forced at each one (sort, cells, candidates, warm start by key) make no heap
 // allocation at all; sequential (strips -1 below), coloured, in 2 strips, and in 2 strips
-// with focused sweeps.
+// with focused sweeps (formed on the steps that go past their first check).
 TEST(ContactDetection, StepsAllocateNothing) {
   struct Sweep {
     int strips;
@@ -368,14 +368,20 @@ TEST(ContactDetection, StepsAllocateNothing) {
     for (int k = 0; k < 2000; ++k) s.step();
     for (int k = 0; k < 5; ++k) s.invalidate(), s.step(); // grow the scratch to the settled pile's size
     const long before = allocations.load();
-    std::size_t rebuilt = 0;
+    std::size_t rebuilt = 0, unsettled = 0;
     for (int k = 0; k < 200; ++k) {
       s.invalidate();
-      rebuilt += s.step().rebuilt ? 1 : 0;
+      const ContactStats st = s.step();
+      rebuilt += st.rebuilt ? 1 : 0;
+      unsettled += st.sweeps > s.params().solver.check_every ? 1 : 0; // a focus was formed
     }
     const long during = allocations.load() - before;
     EXPECT_EQ(during, 0) << "strips " << strips << ", focus " << focus;
     EXPECT_EQ(rebuilt, 200u);
+    // the focused variant forms its focus (199 of the 200 steps go past their first check)
+    if (focus > 0.0f) {
+      EXPECT_GT(unsettled, 100u);
+    }
   }
 }
 

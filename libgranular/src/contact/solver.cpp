@@ -229,9 +229,11 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   bool focusing = false, start_focus = false;
   double focus_threshold = 0.0;
   std::vector<std::uint32_t>& focused_end = scratch.focused_end;
-  if (focus) {
-    // room with headroom, and for the most colours there can be: no allocation when the
-    // contacts grow by a few or the colours by one from step to step
+  // the focus's arrays, formed at the solve's first focus (a solve that converges at its
+  // first check needs none); room with headroom, and for the most colours there can be: no
+  // allocation when the contacts grow by a few or the colours by one from step to step
+  bool focus_arrays = false;
+  const auto form_focus_arrays = [&]() {
     auto& grains = scratch.grains;
     if (grains.capacity() < nc) grains.reserve(nc + nc / 2 + 16);
     if (scratch.marked.capacity() < bodies.size())
@@ -242,7 +244,8 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
       grains[m] = {contacts[m].i, contacts[m].is_wall() ? contacts[m].i : contacts[m].j};
     scratch.marked.resize(bodies.size());
     focused_end.resize(colours);
-  }
+    focus_arrays = true;
+  };
   // one colour's contacts: disjoint grains, so any split over threads gives the same bits
   const auto relax_one = [&](std::ptrdiff_t m, bool record) {
     double p = 0.0;
@@ -318,6 +321,7 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
       if (sweep >= cap) return st.cap_hit = true;
       start_focus = focus && !checks(sweep + 1);
       focus_threshold = static_cast<double>(params.focus) * sum_dp / static_cast<double>(nc);
+      if (start_focus && !focus_arrays) form_focus_arrays();
       if (start_focus) std::fill(scratch.marked.begin(), scratch.marked.end(), std::uint8_t{0});
     }
     return false;
