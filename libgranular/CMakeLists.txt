@@ -6,6 +6,7 @@ add_library(granular
   src/rheology.cpp
   src/contact/detection.cpp
   src/contact/solver.cpp
+  src/contact/colour_sweep.cpp
   src/contact/system.cpp
   src/contact/system_state.cpp
   src/contact/silo.cpp
@@ -25,3 +26,8 @@ install(TARGETS granular EXPORT quadflowTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/granular DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp")
+
+# The colour kernels give the same bits in their scalar and vector forms only if no
+# multiply-add is fused (contact/colour_sweep.hpp); the vector form is compiled for
+# processors that have fused multiply-adds.
+set_source_files_properties(src/contact/colour_sweep.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

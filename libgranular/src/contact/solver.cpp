@@ -1,7 +1,10 @@
 // NLGS for the Moreau-Jean one-step problem: see contact/solver.hpp for the law.
 #include "granular/contact/solver.hpp"
 
+#include "granular/contact/colour_sweep.hpp"
 #include "granular/contact/cycles.hpp"
+
+#include "local_update.hpp"
 
 #include <algorithm>
 #include <array>
@@ -14,53 +17,12 @@
 namespace granular::contact {
 namespace {
 
-/// The impulse of contact c applied to its bodies: v += M^-1 H^T dP.
-inline void apply(SolverBody& bi, SolverBody& bj, const Contact& c, double dpn, double dpt) {
-  const double tx = -c.ny, ty = c.nx;
-  const double px = dpn * c.nx + dpt * tx, py = dpn * c.ny + dpt * ty;
-  bi.vx -= px * bi.inv_m;
-  bi.vy -= py * bi.inv_m;
-  bi.omega -= bi.r * dpt * bi.inv_I;
-  if (c.is_wall()) return; // a wall's velocity is prescribed (and shared by coloured contacts)
-  bj.vx += px * bj.inv_m;
-  bj.vy += py * bj.inv_m;
-  bj.omega -= bj.r * dpt * bj.inv_I;
-}
-
 /// splitmix64: a small, well-mixed generator; the shuffle depends only on (seed, step).
 inline std::uint64_t splitmix(std::uint64_t& s) {
   std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
-}
-
-/// One local update of contact c; returns |dP_n| + |dP_t| and adds |P| to `sum_p`. With
-/// `latched`, a contact that carries an impulse stays active whatever its predicted gap.
-inline double relax_contact(std::vector<SolverBody>& bodies, Contact& c, const StepLaw& law, double relax,
-                            bool latched, double& sum_p) {
-  SolverBody& bi = bodies[c.i];
-  SolverBody& bj = bodies[c.j];
-  const double tx = -c.ny, ty = c.nx;
-  const double dvx = bj.vx - bi.vx, dvy = bj.vy - bi.vy;
-  const double un = dvx * c.nx + dvy * c.ny;
-  const double ut = dvx * tx + dvy * ty - (bi.r * bi.omega + bj.r * bj.omega);
-  // local velocities without this contact's own impulse (W is diagonal for disks)
-  const double bn = un - c.wn * c.pn;
-  const double bt = ut - c.wt * c.pt;
-  const double g_hat = c.g_rest + c.g_slope * bn;
-  double pn = 0.0, pt = 0.0;
-  if (g_hat <= 0.0 || (latched && c.pn > 0.0)) {
-    pn = std::max(0.0, (c.target - bn) * c.wn_inv);
-    const double bound = law.mu * pn;
-    pt = std::clamp(-bt * c.wt_inv, -bound, bound); // stick trial projected on Coulomb's segment
-  }
-  const double dpn = relax * (pn - c.pn), dpt = relax * (pt - c.pt);
-  c.pn += dpn;
-  c.pt += dpt;
-  apply(bi, bj, c, dpn, dpt);
-  sum_p += std::abs(c.pn) + std::abs(c.pt);
-  return std::abs(dpn) + std::abs(dpt);
 }
 
 /// The residual of a check: sum|dP| / sum|P|; no impulse at all and no change: every
@@ -72,7 +34,7 @@ inline double residual(double sum_dp, double sum_p) {
 /// the warm start: the velocities must carry the impulses the contacts enter with
 void warm_start(std::vector<SolverBody>& bodies, const std::vector<Contact>& contacts) {
   for (const Contact& c : contacts)
-    if (c.pn != 0.0 || c.pt != 0.0) apply(bodies[c.i], bodies[c.j], c, c.pn, c.pt);
+    if (c.pn != 0.0 || c.pt != 0.0) detail::apply(bodies[c.i], bodies[c.j], c, c.pn, c.pt);
 }
 
 void count_active(ContactStats& st, const std::vector<Contact>& contacts) {
@@ -162,10 +124,10 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
     double sum_dp = 0.0, sum_p = 0.0;
     if (params.shuffle)
       for (std::size_t k = 0; k < nc; ++k)
-        sum_dp += relax_contact(bodies, contacts[order[k]], law, params.relax, st.latched, sum_p);
+        sum_dp += detail::relax_contact(bodies, contacts[order[k]], law.mu, params.relax, st.latched, sum_p);
     else
       for (std::size_t k = 0; k < nc; ++k)
-        sum_dp += relax_contact(bodies, contacts[k], law, params.relax, st.latched, sum_p);
+        sum_dp += detail::relax_contact(bodies, contacts[k], law.mu, params.relax, st.latched, sum_p);
     st.sweeps = sweep;
     if (sweep % check == 0 || sweep == cap) {
       st.residual = residual(sum_dp, sum_p);
@@ -246,12 +208,12 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
     focused_end.resize(colours);
     focus_arrays = true;
   };
-  // one colour's contacts: disjoint grains, so any split over threads gives the same bits
-  const auto relax_one = [&](std::ptrdiff_t m, bool record) {
-    double p = 0.0;
-    const double dp =
-        relax_contact(bodies, contacts[static_cast<std::size_t>(m)], law, params.relax, st.latched, p);
-    if (record) change[2 * m] = dp, change[2 * m + 1] = p;
+  // contacts [first, last) of one colour: disjoint grains, so any split over threads gives
+  // the same bits, and so does either kernel (contact/colour_sweep.hpp)
+  const SweepKernel kernel = best_sweep_kernel();
+  const auto relax_span = [&](std::ptrdiff_t first, std::ptrdiff_t last, bool record) {
+    relax_colour(bodies, contacts, first, last, law.mu, params.relax, st.latched,
+                 record ? change.data() : nullptr, kernel);
   };
   // the q-th colour of the sequence: its contacts, in a focused sweep its focused ones
   const auto range = [&](std::size_t q, bool record) {
@@ -330,7 +292,7 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   const auto sweep_group = [&](std::size_t g, bool record) {
     for (std::size_t q = group_begin(g); q < group_end(g); ++q) {
       const auto [first, last] = range(q, record);
-      for (std::ptrdiff_t m = first; m < last; ++m) relax_one(m, record);
+      relax_span(first, last, record);
     }
   };
   if (!parallel) {
@@ -387,8 +349,11 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
         const bool record = checks(sweep);
         for (std::size_t q = 0; q < colours; ++q) {
           const auto [first, last] = range(q, record);
+          // in pieces of a vector kernel's width, whole ones but for the colour's last
+          const std::ptrdiff_t pieces = (last - first + 3) / 4;
 #pragma omp for schedule(static)
-          for (std::ptrdiff_t m = first; m < last; ++m) relax_one(m, record);
+          for (std::ptrdiff_t k = 0; k < pieces; ++k)
+            relax_span(first + 4 * k, std::min(last, first + 4 * k + 4), record);
         }
 #pragma omp single
         {
