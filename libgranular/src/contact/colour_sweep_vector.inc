@@ -40,120 +40,130 @@ QF_VECTOR inline void scatter_pairs(__m256d x, __m256d y, double* a0, double* a1
   _mm_storeu_pd(a3, _mm256_extractf128_pd(hi, 1));
 }
 
-/// The bodies' velocities and constants, lane k for the k-th contact.
-struct BodyLanes {
-  __m256d vx, vy, omega, inv_m, inv_I, r;
+/// Four lanes of doubles, as the vector operators take them (the intrinsics' type carries an
+/// attribute that a template argument would drop)
+typedef double f64x4 __attribute__((vector_size(32)));
+
+/// |x| as std::abs: the sign bit cleared
+QF_VECTOR inline f64x4 abs(f64x4 x) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), x); }
+
+/// Four contacts (a block) in lanes: their fields, their bodies', where they are stored.
+struct Block {
+  Contact* c[4];
+  SolverBody* bi[4];
+  SolverBody* bj[4];
+  bool grain_j[4];
 };
 
-QF_VECTOR inline BodyLanes load_bodies(SolverBody* const b[4]) {
-  BodyLanes l;
-  __m256d row[4];
-  transpose(_mm256_loadu_pd(&b[0]->vx), _mm256_loadu_pd(&b[1]->vx), _mm256_loadu_pd(&b[2]->vx),
-            _mm256_loadu_pd(&b[3]->vx), row);
-  l.vx = row[0], l.vy = row[1], l.omega = row[2], l.inv_m = row[3];
-  __m256d pair[2];
-  gather_pairs(&b[0]->inv_I, &b[1]->inv_I, &b[2]->inv_I, &b[3]->inv_I, pair);
-  l.inv_I = pair[0], l.r = pair[1];
-  return l;
+/// The fields one update reads, lane k for the k-th contact (V: the lanes' vector type).
+template <class V> struct Lanes {
+  V nx, ny, wn, wt, wn_inv, wt_inv, target, g_rest, g_slope, pn, pt;
+  V vxi, vyi, omegai, inv_mi, inv_Ii, ri, vxj, vyj, omegaj, inv_mj, inv_Ij, rj;
+  V dp, p; // |dP| and |P| after the update
+};
+
+/// The contacts m .. m + 3 and their bodies, in lanes.
+QF_VECTOR inline void load(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, std::ptrdiff_t m,
+                           Block& b, Lanes<f64x4>& l) {
+  for (int k = 0; k < 4; ++k) {
+    b.c[k] = &contacts[static_cast<std::size_t>(m + k)];
+    b.bi[k] = &bodies[b.c[k]->i];
+    b.bj[k] = &bodies[b.c[k]->j];
+    b.grain_j[k] = !b.c[k]->is_wall();
+  }
+  __m256d row[4], pair[2];
+  transpose(_mm256_loadu_pd(&b.c[0]->wn), _mm256_loadu_pd(&b.c[1]->wn), _mm256_loadu_pd(&b.c[2]->wn),
+            _mm256_loadu_pd(&b.c[3]->wn), row);
+  l.wn = row[0], l.wt = row[1], l.wn_inv = row[2], l.wt_inv = row[3];
+  transpose(_mm256_loadu_pd(&b.c[0]->target), _mm256_loadu_pd(&b.c[1]->target),
+            _mm256_loadu_pd(&b.c[2]->target), _mm256_loadu_pd(&b.c[3]->target), row);
+  l.target = row[0], l.g_rest = row[1], l.g_slope = row[2], l.pn = row[3];
+  gather_pairs(&b.c[0]->nx, &b.c[1]->nx, &b.c[2]->nx, &b.c[3]->nx, pair);
+  l.nx = pair[0], l.ny = pair[1];
+  l.pt = _mm256_set_pd(b.c[3]->pt, b.c[2]->pt, b.c[1]->pt, b.c[0]->pt);
+  transpose(_mm256_loadu_pd(&b.bi[0]->vx), _mm256_loadu_pd(&b.bi[1]->vx), _mm256_loadu_pd(&b.bi[2]->vx),
+            _mm256_loadu_pd(&b.bi[3]->vx), row);
+  l.vxi = row[0], l.vyi = row[1], l.omegai = row[2], l.inv_mi = row[3];
+  gather_pairs(&b.bi[0]->inv_I, &b.bi[1]->inv_I, &b.bi[2]->inv_I, &b.bi[3]->inv_I, pair);
+  l.inv_Ii = pair[0], l.ri = pair[1];
+  transpose(_mm256_loadu_pd(&b.bj[0]->vx), _mm256_loadu_pd(&b.bj[1]->vx), _mm256_loadu_pd(&b.bj[2]->vx),
+            _mm256_loadu_pd(&b.bj[3]->vx), row);
+  l.vxj = row[0], l.vyj = row[1], l.omegaj = row[2], l.inv_mj = row[3];
+  gather_pairs(&b.bj[0]->inv_I, &b.bj[1]->inv_I, &b.bj[2]->inv_I, &b.bj[3]->inv_I, pair);
+  l.inv_Ij = pair[0], l.rj = pair[1];
 }
 
-/// Stores lane k's velocity into body b[k] where `store[k]`.
-QF_VECTOR inline void store_bodies(const BodyLanes& l, SolverBody* const b[4], const bool store[4]) {
-  alignas(32) double vx[4], vy[4], omega[4];
-  _mm256_store_pd(vx, l.vx);
-  _mm256_store_pd(vy, l.vy);
-  _mm256_store_pd(omega, l.omega);
-  for (int k = 0; k < 4; ++k)
-    if (store[k]) b[k]->vx = vx[k], b[k]->vy = vy[k], b[k]->omega = omega[k];
-}
-
-QF_VECTOR inline void store_bodies(const BodyLanes& l, SolverBody* const b[4]) {
-  scatter_pairs(l.vx, l.vy, &b[0]->vx, &b[1]->vx, &b[2]->vx, &b[3]->vx);
+/// The updated impulses, velocities and (with `change`) |dP|, |P| of the block at m back in
+/// place; a wall's velocity is not stored.
+QF_VECTOR inline void store(const Block& b, const Lanes<f64x4>& l, double* change, std::ptrdiff_t m) {
+  scatter_pairs(l.pn, l.pt, &b.c[0]->pn, &b.c[1]->pn, &b.c[2]->pn, &b.c[3]->pn);
+  if (change)
+    scatter_pairs(l.dp, l.p, change + 2 * m, change + 2 * m + 2, change + 2 * m + 4, change + 2 * m + 6);
+  scatter_pairs(l.vxi, l.vyi, &b.bi[0]->vx, &b.bi[1]->vx, &b.bi[2]->vx, &b.bi[3]->vx);
   alignas(32) double omega[4];
-  _mm256_store_pd(omega, l.omega);
-  for (int k = 0; k < 4; ++k) b[k]->omega = omega[k];
+  _mm256_store_pd(omega, l.omegai);
+  for (int k = 0; k < 4; ++k) b.bi[k]->omega = omega[k];
+  if (b.grain_j[0] && b.grain_j[1] && b.grain_j[2] && b.grain_j[3]) {
+    scatter_pairs(l.vxj, l.vyj, &b.bj[0]->vx, &b.bj[1]->vx, &b.bj[2]->vx, &b.bj[3]->vx);
+    _mm256_store_pd(omega, l.omegaj);
+    for (int k = 0; k < 4; ++k) b.bj[k]->omega = omega[k];
+  } else {
+    alignas(32) double vx[4], vy[4];
+    _mm256_store_pd(vx, l.vxj);
+    _mm256_store_pd(vy, l.vyj);
+    _mm256_store_pd(omega, l.omegaj);
+    for (int k = 0; k < 4; ++k)
+      if (b.grain_j[k]) b.bj[k]->vx = vx[k], b.bj[k]->vy = vy[k], b.bj[k]->omega = omega[k];
+  }
 }
 
-/// blend(a, b, mask): b where mask, else a
-QF_VECTOR inline __m256d blend(__m256d a, __m256d b, __m256d mask) { return _mm256_blendv_pd(a, b, mask); }
-/// -x and |x|, as the scalar negation and std::abs: the sign bit flipped, cleared
-QF_VECTOR inline __m256d neg(__m256d x) { return _mm256_xor_pd(x, _mm256_set1_pd(-0.0)); }
-QF_VECTOR inline __m256d abs(__m256d x) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), x); }
+/// detail::relax_contact's operations, in its order, on every lane (GCC's and Clang's
+/// vector operators: -x flips the sign bit, a comparison gives a lane mask, m ? a : b
+/// selects). libstdc++'s std::max(0, x) is 0 < x ? x : 0, and std::clamp(v, lo, hi) is
+/// min(max(v, lo), hi): t = v < lo ? lo : v, then hi < t ? hi : t. A passive contact's
+/// impulse is formed and then replaced by zero.
+template <class V> QF_VECTOR inline void update(Lanes<V>& l, double mu, double relax, bool latched) {
+  const V zero = V{} * 0.0;
+  const V tx = -l.ny, ty = l.nx;
+  const V dvx = l.vxj - l.vxi, dvy = l.vyj - l.vyi;
+  const V un = dvx * l.nx + dvy * l.ny;
+  const V ut = dvx * tx + dvy * ty - (l.ri * l.omegai + l.rj * l.omegaj);
+  const V bn = un - l.wn * l.pn;
+  const V bt = ut - l.wt * l.pt;
+  const V g_hat = l.g_rest + l.g_slope * bn;
+  const auto active = latched ? (g_hat <= zero) | (l.pn > zero) : (g_hat <= zero);
+  const V pn_trial = (l.target - bn) * l.wn_inv;
+  V pn = zero < pn_trial ? pn_trial : zero;
+  const V bound = mu * pn, low = -bound;
+  const V pt_trial = -bt * l.wt_inv;
+  V pt = pt_trial < low ? low : pt_trial;
+  pt = bound < pt ? bound : pt;
+  pn = active ? pn : zero;
+  pt = active ? pt : zero;
+  const V dpn = relax * (pn - l.pn), dpt = relax * (pt - l.pt);
+  l.pn = l.pn + dpn;
+  l.pt = l.pt + dpt;
+  // detail::apply's
+  const V px = dpn * l.nx + dpt * tx, py = dpn * l.ny + dpt * ty;
+  l.vxi = l.vxi - px * l.inv_mi;
+  l.vyi = l.vyi - py * l.inv_mi;
+  l.omegai = l.omegai - l.ri * dpt * l.inv_Ii;
+  l.vxj = l.vxj + px * l.inv_mj;
+  l.vyj = l.vyj + py * l.inv_mj;
+  l.omegaj = l.omegaj - l.rj * dpt * l.inv_Ij;
+  l.dp = abs(dpn) + abs(dpt);
+  l.p = abs(l.pn) + abs(l.pt);
+}
 
 QF_VECTOR void relax(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, std::ptrdiff_t first,
                      std::ptrdiff_t last, double mu, double relax, bool latched, double* change) {
-  const __m256d zero = _mm256_setzero_pd();
-  const __m256d mu4 = _mm256_set1_pd(mu), relax4 = _mm256_set1_pd(relax);
-  const __m256d latch = latched ? _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) : zero;
   std::ptrdiff_t m = first;
   for (; m + 4 <= last; m += 4) {
-    Contact* c[4];
-    SolverBody* bi_at[4];
-    SolverBody* bj_at[4];
-    bool grain_j[4];
-    for (int k = 0; k < 4; ++k) {
-      c[k] = &contacts[static_cast<std::size_t>(m + k)];
-      bi_at[k] = &bodies[c[k]->i];
-      bj_at[k] = &bodies[c[k]->j];
-      grain_j[k] = !c[k]->is_wall();
-    }
-    // the contacts' fields in lanes
-    __m256d w[4], law[4], normal[2];
-    transpose(_mm256_loadu_pd(&c[0]->wn), _mm256_loadu_pd(&c[1]->wn), _mm256_loadu_pd(&c[2]->wn),
-              _mm256_loadu_pd(&c[3]->wn), w); // wn, wt, wn_inv, wt_inv
-    transpose(_mm256_loadu_pd(&c[0]->target), _mm256_loadu_pd(&c[1]->target), _mm256_loadu_pd(&c[2]->target),
-              _mm256_loadu_pd(&c[3]->target), law); // target, g_rest, g_slope, pn
-    gather_pairs(&c[0]->nx, &c[1]->nx, &c[2]->nx, &c[3]->nx, normal);
-    const __m256d pt_old = _mm256_set_pd(c[3]->pt, c[2]->pt, c[1]->pt, c[0]->pt);
-    const __m256d nx = normal[0], ny = normal[1], wn = w[0], wt = w[1], wn_inv = w[2], wt_inv = w[3];
-    const __m256d target = law[0], g_rest = law[1], g_slope = law[2], pn_old = law[3];
-    BodyLanes bi = load_bodies(bi_at), bj = load_bodies(bj_at);
-
-    // relax_contact's operations, in its order
-    const __m256d tx = neg(ny), ty = nx;
-    const __m256d dvx = _mm256_sub_pd(bj.vx, bi.vx), dvy = _mm256_sub_pd(bj.vy, bi.vy);
-    const __m256d un = _mm256_add_pd(_mm256_mul_pd(dvx, nx), _mm256_mul_pd(dvy, ny));
-    const __m256d spin = _mm256_add_pd(_mm256_mul_pd(bi.r, bi.omega), _mm256_mul_pd(bj.r, bj.omega));
-    const __m256d ut = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(dvx, tx), _mm256_mul_pd(dvy, ty)), spin);
-    const __m256d bn = _mm256_sub_pd(un, _mm256_mul_pd(wn, pn_old));
-    const __m256d bt = _mm256_sub_pd(ut, _mm256_mul_pd(wt, pt_old));
-    const __m256d g_hat = _mm256_add_pd(g_rest, _mm256_mul_pd(g_slope, bn));
-    const __m256d active = _mm256_or_pd(_mm256_cmp_pd(g_hat, zero, _CMP_LE_OQ),
-                                        _mm256_and_pd(latch, _mm256_cmp_pd(pn_old, zero, _CMP_GT_OQ)));
-    // libstdc++'s std::max(0, x) is 0 < x ? x : 0, and std::clamp(v, lo, hi) is
-    // min(max(v, lo), hi): t = v < lo ? lo : v, then hi < t ? hi : t
-    const __m256d pn_trial = _mm256_mul_pd(_mm256_sub_pd(target, bn), wn_inv);
-    __m256d pn = blend(zero, pn_trial, _mm256_cmp_pd(zero, pn_trial, _CMP_LT_OQ));
-    const __m256d bound = _mm256_mul_pd(mu4, pn), low = neg(bound);
-    const __m256d pt_trial = _mm256_mul_pd(neg(bt), wt_inv);
-    __m256d pt = blend(pt_trial, low, _mm256_cmp_pd(pt_trial, low, _CMP_LT_OQ));
-    pt = blend(pt, bound, _mm256_cmp_pd(bound, pt, _CMP_LT_OQ));
-    pn = blend(zero, pn, active);
-    pt = blend(zero, pt, active);
-    const __m256d dpn = _mm256_mul_pd(relax4, _mm256_sub_pd(pn, pn_old));
-    const __m256d dpt = _mm256_mul_pd(relax4, _mm256_sub_pd(pt, pt_old));
-    const __m256d pn_new = _mm256_add_pd(pn_old, dpn), pt_new = _mm256_add_pd(pt_old, dpt);
-
-    scatter_pairs(pn_new, pt_new, &c[0]->pn, &c[1]->pn, &c[2]->pn, &c[3]->pn);
-    if (change) {
-      const __m256d dp = _mm256_add_pd(abs(dpn), abs(dpt)), p = _mm256_add_pd(abs(pn_new), abs(pt_new));
-      scatter_pairs(dp, p, change + 2 * m, change + 2 * m + 2, change + 2 * m + 4, change + 2 * m + 6);
-    }
-    // apply's operations, in its order
-    const __m256d px = _mm256_add_pd(_mm256_mul_pd(dpn, nx), _mm256_mul_pd(dpt, tx));
-    const __m256d py = _mm256_add_pd(_mm256_mul_pd(dpn, ny), _mm256_mul_pd(dpt, ty));
-    bi.vx = _mm256_sub_pd(bi.vx, _mm256_mul_pd(px, bi.inv_m));
-    bi.vy = _mm256_sub_pd(bi.vy, _mm256_mul_pd(py, bi.inv_m));
-    bi.omega = _mm256_sub_pd(bi.omega, _mm256_mul_pd(_mm256_mul_pd(bi.r, dpt), bi.inv_I));
-    bj.vx = _mm256_add_pd(bj.vx, _mm256_mul_pd(px, bj.inv_m));
-    bj.vy = _mm256_add_pd(bj.vy, _mm256_mul_pd(py, bj.inv_m));
-    bj.omega = _mm256_sub_pd(bj.omega, _mm256_mul_pd(_mm256_mul_pd(bj.r, dpt), bj.inv_I));
-
-    store_bodies(bi, bi_at);
-    if (grain_j[0] && grain_j[1] && grain_j[2] && grain_j[3])
-      store_bodies(bj, bj_at);
-    else
-      store_bodies(bj, bj_at, grain_j);
+    Block b;
+    Lanes<f64x4> l;
+    load(bodies, contacts, m, b, l);
+    update(l, mu, relax, latched);
+    store(b, l, change, m);
   }
   relax_scalar(bodies, contacts, m, last, mu, relax, latched, change);
 }
