@@ -1,7 +1,8 @@
 // The colour kernels (contact/colour_sweep.hpp) give the same bits. On the W = 30 d silo's
 // stalled step (stalled_step.hpp: 852 grains, the outlet open, stepped 5 steps so that its
-// contacts carry a step's law), the contacts coloured, each kernel this processor runs and
-// the scalar one sweep copies of the same bodies and contacts 40 times colour by colour,
+// contacts carry a step's law), the contacts coloured and gathered into ContactLanes, each
+// kernel this processor runs and the scalar one sweep copies of the same bodies and lanes
+// 40 times colour by colour,
 // with the changes recorded every 4th sweep, at relax 1 and 1.3, latched and not: the
 // velocities, the impulses and the recorded changes must agree bit for bit. The data hold
 // active and passive contacts, wall contacts and colours whose length is not a multiple of
@@ -45,14 +46,15 @@ SweepData stalled_step_contacts() {
 /// 40 sweeps of `kernel` over copies of the data; the changes of every 4th sweep recorded
 struct SweepResult {
   std::vector<SolverBody> bodies;
-  std::vector<Contact> contacts;
+  ContactLanes lanes;
   std::vector<double> change;
 };
 SweepResult sweep(const SweepData& data, SweepKernel kernel, double relax, bool latched) {
-  SweepResult r{data.bodies, data.contacts, std::vector<double>(2 * data.contacts.size(), -1.0)};
+  SweepResult r{data.bodies, {}, std::vector<double>(2 * data.contacts.size(), -1.0)};
+  r.lanes.gather(data.contacts);
   for (int sweep = 1; sweep <= 40; ++sweep)
     for (std::size_t q = 0; q + 1 < data.colour_start.size(); ++q)
-      relax_colour(r.bodies, r.contacts, data.colour_start[q], data.colour_start[q + 1], 0.5, relax, latched,
+      relax_colour(r.bodies, r.lanes, data.colour_start[q], data.colour_start[q + 1], 0.5, relax, latched,
                    sweep % 4 == 0 ? r.change.data() : nullptr, kernel);
   return r;
 }
@@ -63,13 +65,6 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 bool same_bits(const std::vector<SolverBody>& a, const std::vector<SolverBody>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(SolverBody)) == 0;
 }
-/// the impulses, the contacts' only fields a sweep writes
-std::vector<double> impulses(const std::vector<Contact>& contacts) {
-  std::vector<double> p;
-  for (const Contact& c : contacts) p.push_back(c.pn), p.push_back(c.pt);
-  return p;
-}
-
 TEST(ContactColourSweep, EveryKernelGivesTheScalarBits) {
   const SweepData data = stalled_step_contacts();
   // what the data hold: active and passive contacts, walls, colours with a scalar tail
@@ -97,7 +92,8 @@ TEST(ContactColourSweep, EveryKernelGivesTheScalarBits) {
         EXPECT_FALSE(same_bits(scalar.bodies, data.bodies)) << "the sweeps changed nothing";
         EXPECT_TRUE(same_bits(scalar.bodies, vector.bodies))
             << sweep_kernel_name(kernel) << ", relax " << relax << ", latched " << latched << ": velocities";
-        EXPECT_TRUE(same_bits(impulses(scalar.contacts), impulses(vector.contacts)))
+        EXPECT_TRUE(same_bits(scalar.lanes.pn, vector.lanes.pn) &&
+                    same_bits(scalar.lanes.pt, vector.lanes.pt))
             << sweep_kernel_name(kernel) << ", relax " << relax << ", latched " << latched << ": impulses";
         EXPECT_TRUE(same_bits(scalar.change, vector.change))
             << sweep_kernel_name(kernel) << ", relax " << relax << ", latched " << latched << ": changes";

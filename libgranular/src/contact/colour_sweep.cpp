@@ -14,27 +14,22 @@
 namespace granular::contact {
 namespace {
 
-void relax_scalar(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, std::ptrdiff_t first,
+void relax_scalar(std::vector<SolverBody>& bodies, ContactLanes& lanes, std::ptrdiff_t first,
                   std::ptrdiff_t last, double mu, double relax, bool latched, double* change) {
   for (std::ptrdiff_t m = first; m < last; ++m) {
     double p = 0.0;
-    const double dp =
-        detail::relax_contact(bodies, contacts[static_cast<std::size_t>(m)], mu, relax, latched, p);
+    const double dp = detail::relax_contact(bodies, detail::lane(lanes, static_cast<std::size_t>(m)), mu,
+                                            relax, latched, p);
     if (change) change[2 * m] = dp, change[2 * m + 1] = p;
   }
 }
 
 #ifdef QF_SWEEP_VECTOR
 
-// The records the kernel reads as rows of four doubles: their layout is its assumption.
+// The bodies, which the kernels read as rows of four doubles: their layout is its assumption.
 static_assert(sizeof(SolverBody) == 48 && offsetof(SolverBody, vx) == 0 && offsetof(SolverBody, vy) == 8 &&
               offsetof(SolverBody, omega) == 16 && offsetof(SolverBody, inv_m) == 24 &&
               offsetof(SolverBody, inv_I) == 32 && offsetof(SolverBody, r) == 40);
-static_assert(sizeof(Contact) == 144 && offsetof(Contact, nx) == 24 && offsetof(Contact, ny) == 32 &&
-              offsetof(Contact, wn) == 64 && offsetof(Contact, wt) == 72 && offsetof(Contact, wn_inv) == 80 &&
-              offsetof(Contact, wt_inv) == 88 && offsetof(Contact, target) == 104 &&
-              offsetof(Contact, g_rest) == 112 && offsetof(Contact, g_slope) == 120 &&
-              offsetof(Contact, pn) == 128 && offsetof(Contact, pt) == 136);
 
 #define QF_VECTOR_TARGET "avx2"
 #define QF_VECTOR_NAMESPACE avx2
@@ -87,17 +82,17 @@ const char* sweep_kernel_name(SweepKernel kernel) {
   return "?";
 }
 
-void relax_colour(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, std::ptrdiff_t first,
+void relax_colour(std::vector<SolverBody>& bodies, ContactLanes& lanes, std::ptrdiff_t first,
                   std::ptrdiff_t last, double mu, double relax, bool latched, double* change,
                   SweepKernel kernel) {
   switch (kernel) {
   case SweepKernel::scalar:
-    return relax_scalar(bodies, contacts, first, last, mu, relax, latched, change);
+    return relax_scalar(bodies, lanes, first, last, mu, relax, latched, change);
 #ifdef QF_SWEEP_VECTOR
   case SweepKernel::avx2:
-    return avx2::relax(bodies, contacts, first, last, mu, relax, latched, change);
+    return avx2::relax(bodies, lanes, first, last, mu, relax, latched, change);
   case SweepKernel::avx512:
-    return avx512::relax(bodies, contacts, first, last, mu, relax, latched, change);
+    return avx512::relax(bodies, lanes, first, last, mu, relax, latched, change);
 #endif
   default:
     throw std::logic_error("relax_colour: this build has no such kernel");

@@ -47,9 +47,8 @@ typedef double f64x4 __attribute__((vector_size(32)));
 /// |x| as std::abs: the sign bit cleared
 QF_VECTOR inline f64x4 abs(f64x4 x) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), x); }
 
-/// Four contacts (a block) in lanes: their fields, their bodies', where they are stored.
+/// Four contacts (a block): where their bodies are.
 struct Block {
-  Contact* c[4];
   SolverBody* bi[4];
   SolverBody* bj[4];
   bool grain_j[4];
@@ -62,25 +61,21 @@ template <class V> struct Lanes {
   V dp, p; // |dP| and |P| after the update
 };
 
-/// The contacts m .. m + 3 and their bodies, in lanes.
-QF_VECTOR inline void load(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, std::ptrdiff_t m,
-                           Block& b, Lanes<f64x4>& l) {
-  for (int k = 0; k < 4; ++k) {
-    b.c[k] = &contacts[static_cast<std::size_t>(m + k)];
-    b.bi[k] = &bodies[b.c[k]->i];
-    b.bj[k] = &bodies[b.c[k]->j];
-    b.grain_j[k] = !b.c[k]->is_wall();
+/// Entries m .. m + 3 and their bodies, in lanes.
+QF_VECTOR inline void load(std::vector<SolverBody>& bodies, const ContactLanes& c, std::size_t m, Block& b,
+                           Lanes<f64x4>& l) {
+  for (std::size_t k = 0; k < 4; ++k) {
+    b.bi[k] = &bodies[c.i[m + k]];
+    b.bj[k] = &bodies[c.j[m + k]];
+    b.grain_j[k] = c.on_wall[m + k] == 0;
   }
+  l.nx = _mm256_loadu_pd(&c.nx[m]), l.ny = _mm256_loadu_pd(&c.ny[m]);
+  l.wn = _mm256_loadu_pd(&c.wn[m]), l.wt = _mm256_loadu_pd(&c.wt[m]);
+  l.wn_inv = _mm256_loadu_pd(&c.wn_inv[m]), l.wt_inv = _mm256_loadu_pd(&c.wt_inv[m]);
+  l.target = _mm256_loadu_pd(&c.target[m]), l.g_rest = _mm256_loadu_pd(&c.g_rest[m]);
+  l.g_slope = _mm256_loadu_pd(&c.g_slope[m]);
+  l.pn = _mm256_loadu_pd(&c.pn[m]), l.pt = _mm256_loadu_pd(&c.pt[m]);
   __m256d row[4], pair[2];
-  transpose(_mm256_loadu_pd(&b.c[0]->wn), _mm256_loadu_pd(&b.c[1]->wn), _mm256_loadu_pd(&b.c[2]->wn),
-            _mm256_loadu_pd(&b.c[3]->wn), row);
-  l.wn = row[0], l.wt = row[1], l.wn_inv = row[2], l.wt_inv = row[3];
-  transpose(_mm256_loadu_pd(&b.c[0]->target), _mm256_loadu_pd(&b.c[1]->target),
-            _mm256_loadu_pd(&b.c[2]->target), _mm256_loadu_pd(&b.c[3]->target), row);
-  l.target = row[0], l.g_rest = row[1], l.g_slope = row[2], l.pn = row[3];
-  gather_pairs(&b.c[0]->nx, &b.c[1]->nx, &b.c[2]->nx, &b.c[3]->nx, pair);
-  l.nx = pair[0], l.ny = pair[1];
-  l.pt = _mm256_set_pd(b.c[3]->pt, b.c[2]->pt, b.c[1]->pt, b.c[0]->pt);
   transpose(_mm256_loadu_pd(&b.bi[0]->vx), _mm256_loadu_pd(&b.bi[1]->vx), _mm256_loadu_pd(&b.bi[2]->vx),
             _mm256_loadu_pd(&b.bi[3]->vx), row);
   l.vxi = row[0], l.vyi = row[1], l.omegai = row[2], l.inv_mi = row[3];
@@ -95,8 +90,10 @@ QF_VECTOR inline void load(std::vector<SolverBody>& bodies, std::vector<Contact>
 
 /// The updated impulses, velocities and (with `change`) |dP|, |P| of the block at m back in
 /// place; a wall's velocity is not stored.
-QF_VECTOR inline void store(const Block& b, const Lanes<f64x4>& l, double* change, std::ptrdiff_t m) {
-  scatter_pairs(l.pn, l.pt, &b.c[0]->pn, &b.c[1]->pn, &b.c[2]->pn, &b.c[3]->pn);
+QF_VECTOR inline void store(ContactLanes& c, std::size_t m, const Block& b, const Lanes<f64x4>& l,
+                            double* change) {
+  _mm256_storeu_pd(&c.pn[m], l.pn);
+  _mm256_storeu_pd(&c.pt[m], l.pt);
   if (change)
     scatter_pairs(l.dp, l.p, change + 2 * m, change + 2 * m + 2, change + 2 * m + 4, change + 2 * m + 6);
   scatter_pairs(l.vxi, l.vyi, &b.bi[0]->vx, &b.bi[1]->vx, &b.bi[2]->vx, &b.bi[3]->vx);
@@ -155,17 +152,17 @@ template <class V> QF_VECTOR inline void update(Lanes<V>& l, double mu, double r
   l.p = abs(l.pn) + abs(l.pt);
 }
 
-QF_VECTOR void relax(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, std::ptrdiff_t first,
+QF_VECTOR void relax(std::vector<SolverBody>& bodies, ContactLanes& lanes, std::ptrdiff_t first,
                      std::ptrdiff_t last, double mu, double relax, bool latched, double* change) {
   std::ptrdiff_t m = first;
   for (; m + 4 <= last; m += 4) {
     Block b;
     Lanes<f64x4> l;
-    load(bodies, contacts, m, b, l);
+    load(bodies, lanes, static_cast<std::size_t>(m), b, l);
     update(l, mu, relax, latched);
-    store(b, l, change, m);
+    store(lanes, static_cast<std::size_t>(m), b, l, change);
   }
-  relax_scalar(bodies, contacts, m, last, mu, relax, latched, change);
+  relax_scalar(bodies, lanes, m, last, mu, relax, latched, change);
 }
 
 } // namespace QF_VECTOR_NAMESPACE

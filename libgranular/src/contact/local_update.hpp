@@ -1,8 +1,10 @@
 // The local update of one contact in the NLGS sweeps (contact/solver.hpp for the law), shared
 // by the sequential sweeps, the warm start and the colour kernels (contact/colour_sweep.hpp),
-// whose vector form computes the same operations in the same order.
+// whose vector form computes the same operations in the same order. C is a Contact, or a
+// view of one entry of ContactLanes with the same field names.
 #pragma once
 
+#include "granular/contact/colour_sweep.hpp"
 #include "granular/contact/solver.hpp"
 
 #include <algorithm>
@@ -12,7 +14,7 @@
 namespace granular::contact::detail {
 
 /// The impulse of contact c applied to its bodies: v += M^-1 H^T dP.
-inline void apply(SolverBody& bi, SolverBody& bj, const Contact& c, double dpn, double dpt) {
+template <class C> inline void apply(SolverBody& bi, SolverBody& bj, const C& c, double dpn, double dpt) {
   const double tx = -c.ny, ty = c.nx;
   const double px = dpn * c.nx + dpt * tx, py = dpn * c.ny + dpt * ty;
   bi.vx -= px * bi.inv_m;
@@ -26,8 +28,9 @@ inline void apply(SolverBody& bi, SolverBody& bj, const Contact& c, double dpn, 
 
 /// One local update of contact c; returns |dP_n| + |dP_t| and adds |P| to `sum_p`. With
 /// `latched`, a contact that carries an impulse stays active whatever its predicted gap.
-inline double relax_contact(std::vector<SolverBody>& bodies, Contact& c, double mu, double relax,
-                            bool latched, double& sum_p) {
+template <class C>
+inline double relax_contact(std::vector<SolverBody>& bodies, C&& c, double mu, double relax, bool latched,
+                            double& sum_p) {
   SolverBody& bi = bodies[c.i];
   SolverBody& bj = bodies[c.j];
   const double tx = -c.ny, ty = c.nx;
@@ -50,6 +53,19 @@ inline double relax_contact(std::vector<SolverBody>& bodies, Contact& c, double 
   apply(bi, bj, c, dpn, dpt);
   sum_p += std::abs(c.pn) + std::abs(c.pt);
   return std::abs(dpn) + std::abs(dpt);
+}
+
+/// Entry m of ContactLanes with a Contact's field names (relax_contact's C).
+struct LaneView {
+  std::uint32_t i, j;
+  bool wall;
+  const double &nx, &ny, &wn, &wt, &wn_inv, &wt_inv, &target, &g_rest, &g_slope;
+  double &pn, &pt;
+  bool is_wall() const { return wall; }
+};
+inline LaneView lane(ContactLanes& l, std::size_t m) {
+  return {l.i[m],      l.j[m],      l.on_wall[m] != 0, l.nx[m],     l.ny[m],      l.wn[m], l.wt[m],
+          l.wn_inv[m], l.wt_inv[m], l.target[m],       l.g_rest[m], l.g_slope[m], l.pn[m], l.pt[m]};
 }
 
 } // namespace granular::contact::detail

@@ -102,6 +102,34 @@ void Colouring::build(const std::vector<Contact>& contacts, std::size_t grains,
   if (nstrips == 0) groups.clear();
 }
 
+void ContactLanes::gather(const std::vector<Contact>& contacts) {
+  const std::size_t n = contacts.size();
+  const auto room = [n](auto& v) {
+    if (v.capacity() < n) v.reserve(n + n / 2 + 16);
+    v.resize(n);
+  };
+  room(nx), room(ny), room(wn), room(wt), room(wn_inv), room(wt_inv), room(target), room(g_rest);
+  room(g_slope), room(pn), room(pt), room(i), room(j), room(origin), room(on_wall);
+  for (std::size_t m = 0; m < n; ++m) {
+    const Contact& c = contacts[m];
+    nx[m] = c.nx, ny[m] = c.ny, wn[m] = c.wn, wt[m] = c.wt, wn_inv[m] = c.wn_inv, wt_inv[m] = c.wt_inv;
+    target[m] = c.target, g_rest[m] = c.g_rest, g_slope[m] = c.g_slope, pn[m] = c.pn, pt[m] = c.pt;
+    i[m] = c.i, j[m] = c.j, origin[m] = static_cast<std::uint32_t>(m), on_wall[m] = c.is_wall() ? 1 : 0;
+  }
+}
+
+void ContactLanes::swap_entries(std::size_t a, std::size_t b) {
+  using std::swap;
+  swap(nx[a], nx[b]), swap(ny[a], ny[b]), swap(wn[a], wn[b]), swap(wt[a], wt[b]);
+  swap(wn_inv[a], wn_inv[b]), swap(wt_inv[a], wt_inv[b]), swap(target[a], target[b]);
+  swap(g_rest[a], g_rest[b]), swap(g_slope[a], g_slope[b]), swap(pn[a], pn[b]), swap(pt[a], pt[b]);
+  swap(i[a], i[b]), swap(j[a], j[b]), swap(origin[a], origin[b]), swap(on_wall[a], on_wall[b]);
+}
+
+void ContactLanes::scatter_impulses(std::vector<Contact>& contacts) const {
+  for (std::size_t m = 0; m < size(); ++m) contacts[origin[m]].pn = pn[m], contacts[origin[m]].pt = pt[m];
+}
+
 ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts, const StepLaw& law,
                         const SolverParams& params, std::uint64_t step, std::vector<std::uint32_t>& order) {
   ContactStats st;
@@ -196,23 +224,25 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   // allocation when the contacts grow by a few or the colours by one from step to step
   bool focus_arrays = false;
   const auto form_focus_arrays = [&]() {
-    auto& grains = scratch.grains;
-    if (grains.capacity() < nc) grains.reserve(nc + nc / 2 + 16);
     if (scratch.marked.capacity() < bodies.size())
       scratch.marked.reserve(bodies.size() + bodies.size() / 2 + 16);
     focused_end.reserve((max_strips + 1) * 64);
-    grains.resize(nc);
-    for (std::size_t m = 0; m < nc; ++m)
-      grains[m] = {contacts[m].i, contacts[m].is_wall() ? contacts[m].i : contacts[m].j};
     scratch.marked.resize(bodies.size());
     focused_end.resize(colours);
     focus_arrays = true;
   };
-  // contacts [first, last) of one colour: disjoint grains, so any split over threads gives
-  // the same bits, and so does either kernel (contact/colour_sweep.hpp)
+  // the sweeps' copy of the contacts, one array a field (contact/colour_sweep.hpp); the
+  // focus reorders its entries, not the contacts
+  ContactLanes& lanes = scratch.lanes;
+  lanes.gather(contacts);
+  // the grains of entry m (a wall's contact: its grain twice)
+  const auto grain_i = [&](std::size_t m) { return lanes.i[m]; };
+  const auto grain_j = [&](std::size_t m) { return lanes.on_wall[m] ? lanes.i[m] : lanes.j[m]; };
+  // entries [first, last) of one colour: disjoint grains, so any split over threads gives
+  // the same bits, and so does any kernel (contact/colour_sweep.hpp)
   const SweepKernel kernel = best_sweep_kernel();
   const auto relax_span = [&](std::ptrdiff_t first, std::ptrdiff_t last, bool record) {
-    relax_colour(bodies, contacts, first, last, law.mu, params.relax, st.latched,
+    relax_colour(bodies, lanes, first, last, law.mu, params.relax, st.latched,
                  record ? change.data() : nullptr, kernel);
   };
   // the q-th colour of the sequence: its contacts, in a focused sweep its focused ones
@@ -224,19 +254,17 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
   };
   // The focus, group by group (a strip's contacts touch its grains only, so the strips'
   // groups run at once): the grains of the contacts that changed most are marked, then
-  // each colour's contacts beside a marked grain are moved to its front. The contacts of a
+  // each colour's entries beside a marked grain are moved to its front. The contacts of a
   // colour touch disjoint grains, so their order within it changes no bit of a sweep; the
-  // move swaps only the contacts that enter or leave the focus.
+  // move swaps only the entries that enter or leave the focus.
   const auto mark_group = [&](std::size_t g) {
     auto& marked = scratch.marked;
-    const auto& grains = scratch.grains;
     const std::size_t first = colour_start[group_begin(g)], last = colour_start[group_end(g)];
     for (std::size_t m = first; m < last; ++m)
-      if (change[2 * m] > focus_threshold) marked[grains[m][0]] = 1, marked[grains[m][1]] = 1;
+      if (change[2 * m] > focus_threshold) marked[grain_i(m)] = 1, marked[grain_j(m)] = 1;
   };
   const auto is_focused = [&](std::size_t m) {
-    const auto& grains = scratch.grains;
-    return (scratch.marked[grains[m][0]] | scratch.marked[grains[m][1]]) != 0;
+    return (scratch.marked[grain_i(m)] | scratch.marked[grain_j(m)]) != 0;
   };
   std::array<std::size_t, max_strips + 2> focused_count{};
   const auto count_group = [&](std::size_t g) {
@@ -256,15 +284,13 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
     focusing = 2 * n <= nc;
   };
   const auto focus_group = [&](std::size_t g) {
-    auto& grains = scratch.grains;
     for (std::size_t q = group_begin(g); q < group_end(g); ++q) {
       std::size_t a = colour_start[q], b = colour_start[q + 1];
       for (;;) { // Hoare's partition: [colour_start[q], a) focused, [b, end) not
         while (a < b && is_focused(a)) ++a;
         while (a < b && !is_focused(b - 1)) --b;
         if (a >= b) break;
-        std::swap(contacts[a], contacts[b - 1]);
-        std::swap(grains[a], grains[b - 1]);
+        lanes.swap_entries(a, b - 1);
         ++a, --b;
       }
       focused_end[q] = static_cast<std::uint32_t>(a);
@@ -366,6 +392,7 @@ ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Co
       }
     }
   }
+  lanes.scatter_impulses(contacts);
   count_active(st, contacts);
   return st;
 }

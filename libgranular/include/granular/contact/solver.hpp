@@ -217,11 +217,29 @@ private:
 };
 
 /// The scratch arrays of the coloured solve (capacities reused: no allocation once grown).
+/// The fields of the contacts that a coloured sweep reads and writes, one array each (the
+/// vector kernels load four contacts' field at once, contact/colour_sweep.hpp), entry m for
+/// the solve's m-th contact: `origin[m]` is its index in the list it was gathered from.
+/// The arrays keep their capacity (room with headroom: no allocation once grown).
+struct ContactLanes {
+  std::vector<double> nx, ny, wn, wt, wn_inv, wt_inv, target, g_rest, g_slope, pn, pt;
+  std::vector<std::uint32_t> i, j, origin;
+  std::vector<std::uint8_t> on_wall;
+
+  std::size_t size() const { return pn.size(); }
+  /// entry m from contacts[m]
+  void gather(const std::vector<Contact>& contacts);
+  /// exchange entries a and b
+  void swap_entries(std::size_t a, std::size_t b);
+  /// the impulses back: contacts[origin[m]] gets entry m's
+  void scatter_impulses(std::vector<Contact>& contacts) const;
+};
+
 struct SweepScratch {
-  std::vector<double> change;                       ///< per contact at a check: |dP|, |P|
-  std::vector<std::array<std::uint32_t, 2>> grains; ///< per contact: its grains (a wall's: i twice)
-  std::vector<std::uint8_t> marked;                 ///< per body: a grain of a contact that changed most
-  std::vector<std::uint32_t> focused_end;           ///< per colour: the end of its focused contacts
+  std::vector<double> change;             ///< per entry at a check: |dP|, |P|
+  ContactLanes lanes;                     ///< the contacts as the sweeps read them
+  std::vector<std::uint8_t> marked;       ///< per body: a grain of a contact that changed most
+  std::vector<std::uint32_t> focused_end; ///< per colour: the end of its focused entries
 };
 
 /// Solve the step's contact problem by NLGS. `bodies` hold v_free on entry (the walls after
@@ -233,8 +251,7 @@ ContactStats solve_nlgs(std::vector<SolverBody>& bodies, std::vector<Contact>& c
 /// The same with coloured sweeps. `contacts` are grouped by colour: colour k is
 /// contacts[colour_start[k]] .. contacts[colour_start[k + 1] - 1] (a list put in the order of
 /// its Colouring::build); `groups` are the Colouring's (empty: no strips); `scratch` holds
-/// the work arrays; threads join when `parallel`. With a focus (SolverParams::focus) the
-/// contacts of a colour may leave in another order within it.
+/// the work arrays; threads join when `parallel`. The contacts keep their order.
 ContactStats solve_nlgs_coloured(std::vector<SolverBody>& bodies, std::vector<Contact>& contacts,
                                  const StepLaw& law, const SolverParams& params, std::uint64_t step,
                                  const std::vector<std::uint32_t>& colour_start,
