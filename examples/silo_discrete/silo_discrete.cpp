@@ -19,7 +19,7 @@
 //   [--end T]
 //       [--seed 1] [--cache DIR] [--mu-c 0.5] [--e 0.5] [--dt 0.001] [--clog-time 20]
 //       [--fields 1,10] [--field-window 1] [--threads N] [--set coloured=false] [--relax 1] [--cap 1000]
-//       [--no-latch] [--focus 1] [--checkpoint-every T]
+//       [--no-latch] [--focus 0] [--checkpoint-every T]
 //   build/examples/silo_discrete --restart DIR/checkpoint.bin --out DIR2 [--end T] [--threads N]
 //
 // --checkpoint-every T: DIR/checkpoint.bin after the first step past each multiple of T
@@ -28,11 +28,13 @@
 // checkpoint's parameters (end, threads, out, cache and checkpoint_every may change).
 // --set strips=N (2 by default): the coloured sweep in N vertical strips of grains, swept at
 // once by the threads (granular/contact/solver.hpp, "Strips"); 0: one group of colours.
-// --focus A (1 by default): between two convergence checks the sweeps go over the
+// --focus A (0, off, by default): between two convergence checks the sweeps go over the
 // contacts beside those whose change at the check exceeded A times the mean (solver.hpp,
-// "Focused sweeps"; the checks still sweep every contact); 0: every sweep over all. On
-// one thread 32 % less time for the W = 30 d discharge and 4 % for the W = 90 d one's first
-// 20 time units; on two threads the same pace at W = 90 d (docs/contact.md).
+// "Focused sweeps"; the checks still sweep every contact); 0: every sweep over all. At
+// A = 1, 32 % less time for the W = 30 d discharge on one thread and 31 % for the W = 90 d
+// one on two, but the resting heaps beside the outlet sink faster: the W = 90 d discharge
+// ended with an overlap of 1.22e-3 d, above the 1e-3 d asked (9.9e-4 d without;
+// docs/silo_discrete.md), so a converged run keeps it off.
 // --coloured (the default; `--set coloured=false` for the sequential sweep): coloured
 // Gauss-Seidel sweeps (granular/contact/solver.hpp), parallel over each colour's contacts on
 // --threads threads once there are Params::parallel_min of them (in strips:
@@ -109,7 +111,7 @@ struct Settings {
   bool no_latch = false; ///< let cycling solves run to the cap (SolverParams::latch_cycles off)
   int strips = 2;        ///< coloured sweeps in this many strips of grains (SolverParams::strips)
   double relax = 1.0;    ///< relaxation of each local update (SolverParams::relax)
-  double focus = 1.0;    ///< focused sweeps between the checks (SolverParams::focus; 0: off)
+  double focus = 0.0;    ///< focused sweeps between the checks (SolverParams::focus; 0: off)
   int cap = 1000;        ///< NLGS sweeps per step at most (SolverParams::max_sweeps)
   std::vector<double> fields = {1.0, 10.0};
   double field_window = 1.0;     ///< the fields averaged over [T - this, T + this]
