@@ -101,9 +101,9 @@
 // the check's mean |dP|. In a flowing silo the change left after the first sweeps lies on
 // few contacts (half of it on 0.3 to 4 % of them, nine tenths on 2 to 12 %, docs/contact.md)
 // while the rest of the pile is already at its fixed point. At each check the focused
-// contacts are moved to the front of their colour (the contacts of a colour touch
-// disjoint grains, so their order within it changes no bit of a sweep), and the sweeps
-// up to the next check stream through those fronts. A focus that takes more than half of
+// contacts' entries in the sweeps' arrays (ContactLanes) are moved to the front of their
+// colour (the contacts of a colour touch disjoint grains, so their order within it changes
+// no bit of a sweep), and the sweeps up to the next check stream through those fronts. A focus that takes more than half of
 // the contacts is not held: the sweeps up to the next check go over all (beyond about
 // 60 % a focused sweep saves nothing, its contacts streamed with gaps and the next check
 // finding the others out of cache). Convergence is still judged on a full sweep, by the
