@@ -120,7 +120,7 @@ QF_VECTOR inline void store(ContactLanes& c, std::size_t m, const Block& b, cons
 /// min(max(v, lo), hi): t = v < lo ? lo : v, then hi < t ? hi : t. A passive contact's
 /// impulse is formed and then replaced by zero.
 template <class V> QF_VECTOR inline void update(Lanes<V>& l, double mu, double relax, bool latched) {
-  const V zero = V{} * 0.0;
+  const V zero{};
   const V tx = -l.ny, ty = l.nx;
   const V dvx = l.vxj - l.vxi, dvy = l.vyj - l.vyi;
   const V un = dvx * l.nx + dvy * l.ny;
